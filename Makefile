@@ -27,7 +27,7 @@ SONAME  := libgranula.so.$(MAJOR)
 SHARED  := $(B)/libgranula.so.$(VERSION)
 STATIC  := $(B)/libgranula.a
 
-.PHONY: all install uninstall check demo bench validate clean deps-check deps-demo deps-validate \
+.PHONY: all install uninstall check demo bench validate clean deps-check deps-demo deps-bench deps-validate \
         stage test-header test-symbols test-examples test-unit
 .DELETE_ON_ERROR:
 
@@ -69,8 +69,15 @@ deps-check:
 	@sh .ci/deps.sh check
 deps-demo:
 	@sh .ci/deps.sh demo
+deps-bench:
+	@sh .ci/deps.sh bench
 deps-validate:
 	@sh .ci/deps.sh validate
+
+# Fragments mk/*.mk add their own rules and append targets to EXTRA_CHECKS
+# (run by make check after the unit tests).
+EXTRA_CHECKS :=
+-include $(sort $(wildcard mk/*.mk))
 
 # ---------------------------------------------------------------- staged install
 # A private install tree: examples and the Fortran/Python bindings are built
@@ -144,6 +151,7 @@ check: deps-check
 	@$(MAKE) --no-print-directory all
 	@$(MAKE) --no-print-directory test-header test-symbols test-examples
 	@$(MAKE) --no-print-directory test-unit
+	@$(if $(strip $(EXTRA_CHECKS)),$(MAKE) --no-print-directory $(EXTRA_CHECKS),true)
 
 # ---------------------------------------------------------------- demo, bench, validate
 demo: deps-demo
@@ -155,7 +163,7 @@ $(B)/bench/%: bench/%.c $(STATIC) $(wildcard bench/*.h)
 	@mkdir -p $(dir $@)
 	$(CC) -std=c11 -D_POSIX_C_SOURCE=200809L $(OPT) -Wall -Wextra -I. -Isrc $< -o $@ $(STATIC) $(LIBS)
 
-bench: deps-demo $(BENCHES)
+bench: deps-bench $(BENCHES)
 	@for b in $(BENCHES); do echo "== $$b"; $$b || exit 1; done
 
 VALIDATES := $(patsubst tests/validate/%.c,$(B)/validate/%,$(wildcard tests/validate/*.c))

@@ -279,6 +279,18 @@ GRANULA_API int granula_particles_set(granula_particles *ps, int field, int64_t 
                                       const double *in);
 GRANULA_API int granula_particles_get_ids(const granula_particles *ps, int64_t first, int64_t count, int64_t *ids);
 GRANULA_API int granula_particles_measure(const granula_particles *ps, int quantity, double *out);
+/* Contacts of the last step (count them with GRANULA_M_CONTACTS), in a
+ * deterministic order (ascending id pair; wall contacts after particle
+ * contacts).  For contacts first .. first+count-1:
+ *   ids:  2 per contact, (id_i, id_j) with id_i < id_j; for a wall contact
+ *         id_j = -1 - wall_index.  May be NULL.
+ *   data: GRANULA_CONTACT_DATA doubles per contact: contact point (3),
+ *         branch vector from the centre of i to the centre of j (3; to the
+ *         contact point for a wall), normal force on i (3), tangential
+ *         force on i (3).  May be NULL. */
+#define GRANULA_CONTACT_DATA 12
+GRANULA_API int granula_particles_get_contacts(const granula_particles *ps, int64_t first, int64_t count,
+                                               int64_t *ids, double *data);
 /* min over particles of sqrt(m / K_n) (linear), or the Hertz equivalent. */
 GRANULA_API int granula_particles_critical_timestep(const granula_particles *ps, double *dt);
 

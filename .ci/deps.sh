@@ -1,16 +1,12 @@
 #!/bin/sh
-# Install what the build, tests and demo need on a fresh Debian machine.
+# Install what a target needs on a fresh Debian machine.  The package lists
+# are .ci/deps.d/TARGET*.txt (one Debian package per line, # comments).
 # As root it runs apt-get; otherwise it prints the command to run.
-# Usage: .ci/deps.sh [check|demo|validate|fuzz]
+# Usage: .ci/deps.sh check|demo|bench|validate|fuzz
 set -e
 what=${1:-check}
-need="gcc make pkg-config zlib1g-dev"
-case "$what" in
-  check) need="$need check gfortran binutils g++" ;;
-  demo) need="$need" ;;
-  validate) need="$need check gnuplot-nox python3" ;;
-  fuzz) need="$need clang libclang-rt-14-dev" ;;
-esac
+dir=$(dirname "$0")/deps.d
+need=$(cat "$dir"/base.txt "$dir"/"$what"*.txt 2>/dev/null | sed 's/#.*//' | tr -s ' \n' ' ')
 missing=""
 for p in $need; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="$missing $p"
