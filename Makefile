@@ -28,7 +28,7 @@ SHARED  := $(B)/libgranula.so.$(VERSION)
 STATIC  := $(B)/libgranula.a
 
 .PHONY: all install uninstall check demo bench validate clean deps-check deps-demo deps-bench deps-validate \
-        stage test-header test-symbols test-examples test-unit
+        stage test-header test-symbols test-install test-examples test-unit
 .DELETE_ON_ERROR:
 
 all: $(STATIC) $(SHARED)
@@ -55,7 +55,7 @@ install: all
 	install -m 755 $(SHARED) $(DESTDIR)$(LIBDIR)/libgranula.so.$(VERSION)
 	ln -sf libgranula.so.$(VERSION) $(DESTDIR)$(LIBDIR)/$(SONAME)
 	ln -sf $(SONAME) $(DESTDIR)$(LIBDIR)/libgranula.so
-	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@LIBDIR@|$(LIBDIR)|' -e 's|@INCLUDEDIR@|$(INCLUDEDIR)|' \
+	sed -e 's|@PREFIX@|$(PREFIX)|' -e 's|@LIBDIR@|$(patsubst $(PREFIX)%,$${prefix}%,$(LIBDIR))|' -e 's|@INCLUDEDIR@|$(patsubst $(PREFIX)%,$${prefix}%,$(INCLUDEDIR))|' \
 	    -e 's|@VERSION@|$(VERSION)|' pkgconfig/granula.pc.in > $(DESTDIR)$(LIBDIR)/pkgconfig/granula.pc
 	chmod 644 $(DESTDIR)$(LIBDIR)/pkgconfig/granula.pc
 
@@ -144,12 +144,18 @@ test-header:
 test-symbols: $(SHARED)
 	sh tests/check_symbols.sh $(SHARED) $(SONAME)
 
+# make install / uninstall with PREFIX and DESTDIR put exactly the expected
+# files in place and take them all away again; a static link through
+# pkg-config --static works.
+test-install: all
+	sh tests/check_install.sh "$(MAKE)" $(VERSION) $(MAJOR)
+
 test-unit: $(B)/tests/run
 	$(B)/tests/run
 
 check: deps-check
 	@$(MAKE) --no-print-directory all
-	@$(MAKE) --no-print-directory test-header test-symbols test-examples
+	@$(MAKE) --no-print-directory test-header test-symbols test-install test-examples
 	@$(MAKE) --no-print-directory test-unit
 	@$(if $(strip $(EXTRA_CHECKS)),$(MAKE) --no-print-directory $(EXTRA_CHECKS),true)
 
