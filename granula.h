@@ -302,56 +302,129 @@ GRANULA_API int granula_particles_critical_timestep(const granula_particles *ps,
 
 /* ---- grid: begin (section owned by the fluid solver) ---- */
 
+/* An unresolved ("locally averaged") incompressible flow solver on a fixed
+ * Cartesian grid (docs/theory-fluid.md).  Unknowns are the interstitial
+ * velocity u and the pressure p of a fluid filling the volume fraction n
+ * (the porosity) of each cell:
+ *   dn/dt + div(n u) = 0
+ *   d(rho n u)/dt + div(rho n u u) = -n grad p + n div tau + n rho g + f - beta u
+ * (Zhao thesis Eqs. 3.20, 3.42/3.46).  Finite volumes on a staggered (MAC)
+ * grid: p, n, f, beta at cell centres, each velocity component on the faces
+ * normal to it.  Each step is one PISO step (Issa 1986): an implicit
+ * momentum predictor and >= 2 pressure correctors; the pressure equation is
+ * solved by conjugate gradients preconditioned with a geometric multigrid
+ * V-cycle.  Results are bitwise identical for every thread count.
+ *
+ * Cell (i, j, k), 0 <= i < n[0] ..., has linear index i + n[0] (j + n[1] k)
+ * (x fastest) in every field array; vectors are interleaved per cell. */
+
 typedef struct granula_grid granula_grid;
 
-/* Boundary types (granula_grid_set_bc). */
-#define GRANULA_BC_NOSLIP 1   /* wall; value = wall velocity (tangential part used) */
-#define GRANULA_BC_SLIP 2     /* free-slip wall */
+/* Boundary types (granula_grid_set_bc).  Defaults: NOSLIP at rest on all faces. */
+#define GRANULA_BC_NOSLIP 1   /* wall; value = wall velocity (tangential components used) */
+#define GRANULA_BC_SLIP 2     /* free-slip wall: no normal flow, no shear */
 #define GRANULA_BC_PERIODIC 3 /* must be set on both faces of an axis */
-#define GRANULA_BC_VELOCITY 4 /* inflow: value = velocity (superficial = interstitial * n) */
-#define GRANULA_BC_PRESSURE 5 /* fixed pressure: value[0] = p */
-#define GRANULA_BC_OUTFLOW 6  /* zero-gradient velocity, fixed reference pressure value[0] */
+#define GRANULA_BC_VELOCITY 4 /* inflow: value = interstitial velocity at the face; the */
+                              /* superficial inflow is n * value (n of the adjacent cell) */
+#define GRANULA_BC_PRESSURE 5 /* fixed static pressure value[0] at the face; normal velocity */
+                              /* zero-gradient, tangential velocity zero (open top, reservoir) */
+#define GRANULA_BC_OUTFLOW 6  /* fixed reference pressure value[0]; zero-gradient velocity */
 
 /* Turbulence models (granula_grid_set_turbulence). */
 #define GRANULA_TURB_LAMINAR 1
 #define GRANULA_TURB_K_EPSILON 2
 
-/* Grid fields (granula_grid_get / set); cell-centred, x varies fastest. */
+/* Grid fields (granula_grid_get / set); cell-centred, x varies fastest.
+ * VELOCITY get: the average of the two face values of each component (the
+ * staggered unknowns) at the cell centre.  VELOCITY set: every face takes
+ * the average of its two adjacent cells (the inverse of get for fields
+ * linear in each direction); faces on walls and inlets keep their boundary
+ * value, faces on pressure/outflow boundaries take the adjacent cell's.
+ * POROSITY set: defines n at the end of the next step (the solver takes
+ * dn/dt = (n_set - n_last) / dt from the porosity of the last completed
+ * step); before the first step it sets the initial porosity as well. */
 #define GRANULA_G_VELOCITY 1 /* 3 per cell, interstitial velocity u, m/s */
 #define GRANULA_G_PRESSURE 2 /* 1, Pa */
 #define GRANULA_G_POROSITY 3 /* 1, fluid volume fraction n in (0, 1] */
 #define GRANULA_G_SOURCE 4   /* 3, explicit momentum source f, N/m^3 */
-#define GRANULA_G_EXCHANGE 5 /* 1, implicit exchange coefficient beta, kg/(m^3 s): adds -beta u */
-#define GRANULA_G_K 6        /* 1, turbulent kinetic energy, m^2/s^2 */
-#define GRANULA_G_EPSILON 7  /* 1, dissipation rate, m^2/s^3 */
-#define GRANULA_G_NU_T 8     /* 1, turbulent kinematic viscosity, m^2/s (read only) */
+#define GRANULA_G_EXCHANGE 5 /* 1, implicit exchange coefficient beta >= 0, kg/(m^3 s): adds -beta u */
+#define GRANULA_G_K 6        /* 1, turbulent kinetic energy, m^2/s^2 (k-epsilon only) */
+#define GRANULA_G_EPSILON 7  /* 1, dissipation rate, m^2/s^3 (k-epsilon only) */
+#define GRANULA_G_NU_T 8     /* 1, turbulent kinematic viscosity, m^2/s (read only; 0 if laminar) */
 
 /* Grid measures (granula_grid_measure). */
 #define GRANULA_GM_TIME 1             /* (1) s */
 #define GRANULA_GM_STEP 2             /* (1) */
-#define GRANULA_GM_COURANT 3          /* (1) max |u_i| dt / dx_i over cells */
-#define GRANULA_GM_DIVERGENCE 4       /* (1) max |div(n u) + dn/dt| dt over cells */
-#define GRANULA_GM_KINETIC_ENERGY 5   /* (1) sum of 1/2 rho n |u|^2 V, J */
-#define GRANULA_GM_PRESSURE_ITERS 6   /* (1) pressure-solver iterations of the last step */
-#define GRANULA_GM_MOMENTUM 7         /* (3) sum of rho n u V */
-#define GRANULA_GM_MASS 8             /* (1) sum of rho n V */
+#define GRANULA_GM_COURANT 3          /* (1) max over faces of |u_d| dt / dx_d (thesis Eq. 4.2 with the */
+                                      /*     fluid velocity, ERRATA 6) */
+#define GRANULA_GM_DIVERGENCE 4       /* (1) max |div(n u) + dn/dt| dt over cells, last step */
+#define GRANULA_GM_KINETIC_ENERGY 5   /* (1) sum over faces of 1/2 rho n u_d^2 V_face, J */
+#define GRANULA_GM_PRESSURE_ITERS 6   /* (1) pressure-solver (MG-PCG) iterations of the last step, */
+                                      /*     summed over its PISO correctors */
+#define GRANULA_GM_MOMENTUM 7         /* (3) sum over faces of rho n u_d V_face, kg m/s */
+#define GRANULA_GM_MASS 8             /* (1) sum of rho n V, kg */
+#define GRANULA_GM_PRESSURE_RESIDUAL 9 /* (1) final |r|_2 / |b|_2 of the last pressure solve */
+#define GRANULA_GM_MOMENTUM_ITERS 10  /* (1) momentum-predictor sweeps of the last step */
 
-/* Create a grid of n[0] x n[1] x n[2] cells covering [lo, hi]. */
+/* Solver parameters (granula_grid_set_param / get_param). */
+#define GRANULA_GP_PISO_CORRECTORS 1  /* pressure correctors per step, 2..20 (default 2) */
+#define GRANULA_GP_PRESSURE_RTOL 2    /* stop when |r|_2 <= rtol max(|b|_2, |r_0|_2) (or at the round-off */
+                                      /* floor 1e-13 of the flux sizes), in [1e-14, 1e-2] (default 1e-9) */
+#define GRANULA_GP_PRESSURE_MAXITER 3 /* MG-PCG iterations per solve, 1..10000 (default 200) */
+#define GRANULA_GP_MOMENTUM_RTOL 4    /* predictor sweeps stop at |r| <= rtol |r0|, (default 1e-8) */
+#define GRANULA_GP_MOMENTUM_MAXITER 5 /* max red-black Gauss-Seidel sweeps (default 100) */
+#define GRANULA_GP_COURANT_MAX 6      /* step refused above this Courant number, (0, 10] (default 1) */
+#define GRANULA_GP_CONVECTION 7       /* GRANULA_CONV_UPWIND or GRANULA_CONV_VAN_LEER (default) */
+#define GRANULA_CONV_UPWIND 1         /* first-order upwind (bounded) */
+#define GRANULA_CONV_VAN_LEER 2       /* van Leer (1974) TVD limiter by deferred correction (bounded) */
+
+/* Create a grid of n[0] x n[1] x n[2] cells (each >= 1) covering the box
+ * [lo, hi] (hi > lo).  Defaults: water (1000 kg/m^3, 1.0e-3 Pa s), no
+ * gravity, no-slip walls at rest, laminar, dt unset, fluid at rest, p = 0,
+ * n = 1, no source, beta = 0.  All memory of the solver is allocated here. */
 GRANULA_API int granula_grid_create(granula_ctx *ctx, const int64_t n[3], const double lo[3], const double hi[3],
                                     granula_grid **g);
+/* Destroy (NULL accepted). */
 GRANULA_API int granula_grid_destroy(granula_grid *g);
-/* Fluid density (kg/m^3) and dynamic viscosity (Pa s), both > 0. */
+/* Fluid density (kg/m^3) and dynamic viscosity (Pa s), both finite and > 0. */
 GRANULA_API int granula_grid_set_fluid(granula_grid *g, double density, double viscosity);
+/* Gravity, m/s^2 (finite). */
 GRANULA_API int granula_grid_set_gravity(granula_grid *g, const double gravity[3]);
-/* face 0..5 = x-, x+, y-, y+, z-, z+; value may be NULL where unused. */
+/* face 0..5 = x-, x+, y-, y+, z-, z+; value may be NULL where unused (taken
+ * as zeros).  Consistency (periodic pairs, a pressure reference where the
+ * inflow or the porosity change requires one) is checked at the next step. */
 GRANULA_API int granula_grid_set_bc(granula_grid *g, int face, int type, const double value[3]);
+/* GRANULA_TURB_LAMINAR (default) or GRANULA_TURB_K_EPSILON (allocates the
+ * k, epsilon and nu_t fields; initial k, epsilon from thesis Eqs. 3.60-3.61
+ * with |U| the initial maximum speed (or 1e-3 m/s), I = 0.05, l = 0.07 of the
+ * smallest box extent, epsilon >= 1e-6 m^2/s^3 as in thesis Ch. 3.4.4). */
 GRANULA_API int granula_grid_set_turbulence(granula_grid *g, int model);
+/* Time step, s (finite, > 0). */
 GRANULA_API int granula_grid_set_timestep(granula_grid *g, double dt);
+/* Solver parameters GRANULA_GP_* (see above for ranges). */
+GRANULA_API int granula_grid_set_param(granula_grid *g, int key, double value);
+GRANULA_API int granula_grid_get_param(const granula_grid *g, int key, double *value);
+/* Advance nsteps PISO steps.  Refuses to start (GRANULA_E_STATE) if dt is
+ * unset or the boundary set is inconsistent, (GRANULA_E_UNSTABLE) if the
+ * Courant number exceeds GRANULA_GP_COURANT_MAX.  A step that produces NaN
+ * or a runaway velocity returns GRANULA_E_UNSTABLE, a pressure solve that
+ * misses its tolerance GRANULA_E_CONVERGENCE; either way the fields are
+ * rolled back to the last completed step, which stays readable. */
 GRANULA_API int granula_grid_step(granula_grid *g, int64_t nsteps);
-/* Copy a whole field out / in (ncells * components doubles, x fastest). */
+/* Copy a whole field out / in (ncells * components doubles, x fastest).
+ * set validates every value (porosity in (0, 1], beta >= 0, all finite)
+ * and changes nothing on failure. */
 GRANULA_API int granula_grid_get(const granula_grid *g, int field, double *out);
 GRANULA_API int granula_grid_set(granula_grid *g, int field, const double *in);
 GRANULA_API int granula_grid_measure(const granula_grid *g, int quantity, double *out);
+/* Geometry: number of cells per axis, box corners and cell sizes (any
+ * pointer may be NULL). */
+GRANULA_API int granula_grid_get_geometry(const granula_grid *g, int64_t n[3], double lo[3], double hi[3],
+                                          double h[3]);
+/* Outward mass flux through a boundary face (0..5) at the end of the last
+ * step, kg/s: sum over the face of rho n u.normal A.  Periodic faces give
+ * the flux leaving through that side. */
+GRANULA_API int granula_grid_boundary_flux(const granula_grid *g, int face, double *mass_flux);
 
 /* ---- grid: end ---- */
 

@@ -1,0 +1,367 @@
+/* Momentum predictor on the staggered grid (Zhao thesis Eq. 3.42; Eq. 3.46
+ * with the eddy viscosity of Eq. 3.51 when k-epsilon is on).
+ *
+ * Each face of component d is the centre of a control volume spanning the
+ * two adjacent cells.  Per unit volume, with F the outward mass fluxes of
+ * the control volume (from n_f u of the last step) and D = n_f mu / h^2:
+ *   a_P u_P = sum_nb a_nb u_nb + b - n_f (p_P - p_W) / h
+ *   a_P  = rho n_f^new / dt + beta_f + sum (max(F, 0) + D)
+ *   a_nb = max(-F, 0) + D                          (implicit upwind + viscous)
+ *   b    = rho n_f^old u^old / dt + n_f rho g + f_f + TVD deferred correction.
+ * The control-volume fluxes are averages of the cell-face fluxes, so the
+ * momentum control volume satisfies the average of its two cells'
+ * continuity equations and the convective fluxes telescope (momentum is
+ * conserved up to sources, gravity and -n grad p).  The system is solved by
+ * red-black Gauss-Seidel sweeps (independent of the thread count). */
+#include "grid_internal.h"
+
+/* Outward fluxes F[6] and diffusion coefficients D[6] of the control volume
+ * of the face c of component d, ordered (-x, +x, -y, +y, -z, +z). */
+static inline void cv_coeffs(const granula_grid *g, int d, int64_t c, double nf, double F[6], double D[6]) {
+  const double rho = g->rho;
+  const int64_t *s = g->s;
+  const double *mue = g->mue;
+  for (int e = 0; e < 3; e++) {
+    const double *ph = g->phi[e];
+    double ih = 1.0 / g->h[e], ih2 = ih * ih;
+    double fm, fp, mm, mp;
+    if (e == d) {
+      fm = -0.5 * rho * (ph[c - s[d]] + ph[c]) * ih;
+      fp = 0.5 * rho * (ph[c] + ph[c + s[d]]) * ih;
+      if (mue) {
+        mm = mue[c - s[d]];
+        mp = mue[c];
+      } else
+        mm = mp = g->mu;
+    } else {
+      fm = -0.5 * rho * (ph[c] + ph[c - s[d]]) * ih;
+      fp = 0.5 * rho * (ph[c + s[e]] + ph[c - s[d] + s[e]]) * ih;
+      if (mue) {
+        mm = 0.25 * (mue[c] + mue[c - s[d]] + mue[c - s[e]] + mue[c - s[d] - s[e]]);
+        mp = 0.25 * (mue[c] + mue[c - s[d]] + mue[c + s[e]] + mue[c - s[d] + s[e]]);
+      } else
+        mm = mp = g->mu;
+    }
+    F[2 * e] = fm;
+    F[2 * e + 1] = fp;
+    D[2 * e] = nf * mm * ih2;
+    D[2 * e + 1] = nf * mp * ih2;
+  }
+}
+
+/* Boundary ghosts folded into the coefficients (so the predictor and the
+ * pressure-velocity coupling see them implicitly): beyond a non-periodic
+ * face a tangential ghost is 2 v_b - u_P (walls, inlets: a_P += a_nb,
+ * b += 2 a_nb v_b), -u_P (pressure faces: a_P += a_nb) or u_P (slip, outflow:
+ * a_P -= a_nb); along a periodic axis of one cell the neighbours are the face
+ * itself (a_P -= a_nb).  The folded a_nb are zeroed.  Returns the change of
+ * a_P; *db receives the change of b. */
+static inline double fold_bc(const granula_grid *g, int d, const int64_t ijk[3], double an[6], double *db) {
+  double dap = 0.0;
+  *db = 0.0;
+  for (int e = 0; e < 3; e++) {
+    if (g->periodic[e]) {
+      if (g->n[e] == 1) {
+        dap -= an[2 * e] + an[2 * e + 1];
+        an[2 * e] = an[2 * e + 1] = 0.0;
+      }
+      continue;
+    }
+    if (e == d) continue; /* normal neighbours are real boundary faces */
+    for (int side = 0; side < 2; side++) {
+      if (ijk[e] != (side ? g->n[e] : 1)) continue;
+      int f = 2 * e + side;
+      double a = an[2 * e + side];
+      switch (g->bc[f]) {
+      case GRANULA_BC_NOSLIP:
+      case GRANULA_BC_VELOCITY:
+        dap += a;
+        *db += 2.0 * a * g->bcv[f][d];
+        break;
+      case GRANULA_BC_PRESSURE: dap += a; break;
+      default: dap -= a; break;
+      }
+      an[2 * e + side] = 0.0;
+    }
+  }
+  return dap;
+}
+
+/* Neighbour coefficients after folding; returns the a_P change, *db. */
+static inline double nb_coeffs(const granula_grid *g, int d, int64_t c, const int64_t ijk[3], double nf, double F[6],
+                               double an[6], double *db) {
+  double D[6];
+  cv_coeffs(g, d, c, nf, F, D);
+  for (int q = 0; q < 6; q++) an[q] = (F[q] < 0.0 ? -F[q] : 0.0) + D[q];
+  double base = 0.0;
+  for (int q = 0; q < 6; q++) base += (F[q] > 0.0 ? F[q] : 0.0) + D[q];
+  return base + fold_bc(g, d, ijk, an, db);
+}
+
+typedef struct {
+  granula_grid *g;
+  int d, colour;
+  int64_t lo[3], hi[3], cnt1;
+  double *partial, *partial2;
+} mom_job;
+
+static void job_rows(const mom_job *J, int64_t r, int64_t *j, int64_t *k) {
+  *j = J->lo[1] + r % J->cnt1;
+  *k = J->lo[2] + r / J->cnt1;
+}
+
+static int64_t njob_rows(mom_job *J, granula_grid *g, int d) {
+  J->g = g;
+  J->d = d;
+  if (!granula__grid_face_unknown_range(g, d, J->lo, J->hi)) return 0;
+  J->cnt1 = J->hi[1] - J->lo[1] + 1;
+  return J->cnt1 * (J->hi[2] - J->lo[2] + 1);
+}
+
+/* Far-upwind value off steps from face c along axis e (index ie along e):
+ * wrapped on a periodic axis, else available only inside the padded array
+ * (walls then fall back to upwind).  *ok tells whether it exists. */
+static inline double upstream(const granula_grid *g, const double *u, int64_t c, int e, int d, int64_t ie, int off,
+                              int *ok) {
+  int64_t t = ie + off, ne = g->n[e];
+  if (g->periodic[e]) {
+    t = ((t - 1) % ne + ne) % ne + 1;
+    *ok = 1;
+    return u[c + (t - ie) * g->s[e]];
+  }
+  int64_t maxe = e == d ? ne + 2 : ne + 1;
+  *ok = t >= 0 && t <= maxe;
+  return *ok ? u[c + (t - ie) * g->s[e]] : 0.0;
+}
+
+/* ---- assembly */
+static void assemble_rows(void *arg, int64_t rb, int64_t re, int w) {
+  (void)w;
+  const mom_job *J = arg;
+  granula_grid *g = J->g;
+  const int d = J->d;
+  const int64_t *s = g->s, sd = s[d];
+  const double rho = g->rho, idt = 1.0 / g->dt;
+  const double *restrict por = g->por, *restrict poro = g->poro, *restrict uo = g->uo[d];
+  const double *restrict beta = g->beta, *restrict src = g->src[d];
+  double *restrict ap = g->ap[d], *restrict bm = g->bm[d];
+  for (int64_t r = rb; r < re; r++) {
+    int64_t j, k;
+    job_rows(J, r, &j, &k);
+    for (int64_t i = J->lo[0]; i <= J->hi[0]; i++) {
+      int64_t c = grid_idx(g, i, j, k);
+      int64_t ijk[3] = {i, j, k};
+      double nf = 0.5 * (por[c] + por[c - sd]), nfo = 0.5 * (poro[c] + poro[c - sd]);
+      double F[6], an[6], db;
+      double a = rho * nf * idt + 0.5 * (beta[c] + beta[c - sd]) + nb_coeffs(g, d, c, ijk, nf, F, an, &db);
+      double b = rho * nfo * uo[c] * idt + nf * rho * g->grav[d] + 0.5 * (src[c] + src[c - sd]) + db;
+      if (g->conv == GRANULA_CONV_VAN_LEER) {
+        for (int e = 0; e < 3; e++) {
+          int64_t ie = ijk[e];
+          int h1, h2, h3, h4;
+          double vm1 = upstream(g, uo, c, e, d, ie, -1, &h1), vp2 = upstream(g, uo, c, e, d, ie, 2, &h2);
+          double vp1 = upstream(g, uo, c, e, d, ie, 1, &h3), vm2 = upstream(g, uo, c, e, d, ie, -2, &h4);
+          double u0 = uo[c], up = uo[c + s[e]], um = uo[c - s[e]];
+          /* + side */
+          double f = F[2 * e + 1];
+          if (f >= 0.0)
+            b -= granula__conv_dc(g->conv, f, vm1, u0, up, h1);
+          else
+            b -= granula__conv_dc(g->conv, f, vp2, up, u0, h2);
+          /* - side */
+          f = F[2 * e];
+          if (f >= 0.0)
+            b -= granula__conv_dc(g->conv, f, vp1, u0, um, h3);
+          else
+            b -= granula__conv_dc(g->conv, f, vm2, um, u0, h4);
+        }
+      }
+      ap[c] = a;
+      bm[c] = b;
+    }
+  }
+}
+
+/* a_P on a pressure/outflow boundary face: that of the adjacent interior
+ * face of the same component, or the local time + exchange term if the
+ * axis has a single cell. */
+static void boundary_ap(granula_grid *g) {
+  const int64_t *n = g->n, *s = g->s;
+  for (int d = 0; d < 3; d++) {
+    if (g->periodic[d]) continue;
+    int e1 = (d + 1) % 3, e2 = (d + 2) % 3;
+    for (int side = 0; side < 2; side++) {
+      int f = 2 * d + side;
+      if (g->bc[f] != GRANULA_BC_PRESSURE && g->bc[f] != GRANULA_BC_OUTFLOW) continue;
+      int64_t id = side ? n[d] + 1 : 1, adj = side ? n[d] : 2;
+      for (int64_t q2 = 1; q2 <= n[e2]; q2++)
+        for (int64_t q1 = 1; q1 <= n[e1]; q1++) {
+          int64_t base = q1 * s[e1] + q2 * s[e2];
+          int64_t c = base + id * s[d];
+          int64_t cell = base + (side ? n[d] : 1) * s[d];
+          if (n[d] >= 2)
+            g->ap[d][c] = g->ap[d][base + adj * s[d]];
+          else
+            g->ap[d][c] = g->rho * g->por[cell] / g->dt + g->beta[cell];
+        }
+    }
+  }
+}
+
+void granula__mom_assemble(granula_grid *g) {
+  for (int d = 0; d < 3; d++) {
+    mom_job J;
+    int64_t nr = njob_rows(&J, g, d);
+    if (nr) granula__parallel_for(g->ctx, nr, 1, assemble_rows, &J);
+  }
+  boundary_ap(g);
+}
+
+/* ---- Gauss-Seidel sweeps, residual and HbyA */
+static inline double nb_sum(const granula_grid *g, int d, int64_t c, int64_t i, int64_t j, int64_t k, const double *u,
+                            double nf) {
+  double F[6], an[6], db;
+  const int64_t ijk[3] = {i, j, k};
+  nb_coeffs(g, d, c, ijk, nf, F, an, &db);
+  const int64_t *s = g->s;
+  double sum = 0.0;
+  for (int e = 0; e < 3; e++) sum += an[2 * e] * u[c - s[e]] + an[2 * e + 1] * u[c + s[e]];
+  return sum;
+}
+
+static void sweep_rows(void *arg, int64_t rb, int64_t re, int w) {
+  (void)w;
+  const mom_job *J = arg;
+  granula_grid *g = J->g;
+  const int d = J->d;
+  const int64_t sd = g->s[d];
+  const double ih = 1.0 / g->h[d];
+  const double *restrict por = g->por, *restrict p = g->p, *restrict ap = g->ap[d], *restrict bm = g->bm[d];
+  double *u = g->u[d];
+  for (int64_t r = rb; r < re; r++) {
+    int64_t j, k;
+    job_rows(J, r, &j, &k);
+    int64_t i0 = J->lo[0] + ((J->lo[0] + j + k + J->colour) & 1);
+    for (int64_t i = i0; i <= J->hi[0]; i += 2) {
+      int64_t c = grid_idx(g, i, j, k);
+      double nf = 0.5 * (por[c] + por[c - sd]);
+      u[c] = (bm[c] - nf * (p[c] - p[c - sd]) * ih + nb_sum(g, d, c, i, j, k, u, nf)) / ap[c];
+    }
+  }
+}
+
+static void resid_rows(void *arg, int64_t rb, int64_t re, int w) {
+  (void)w;
+  const mom_job *J = arg;
+  granula_grid *g = J->g;
+  const int d = J->d;
+  const int64_t sd = g->s[d];
+  const double ih = 1.0 / g->h[d];
+  const double *por = g->por, *p = g->p, *ap = g->ap[d], *bm = g->bm[d], *u = g->u[d];
+  for (int64_t r = rb; r < re; r++) {
+    int64_t j, k;
+    job_rows(J, r, &j, &k);
+    double s2 = 0.0;
+    for (int64_t i = J->lo[0]; i <= J->hi[0]; i++) {
+      int64_t c = grid_idx(g, i, j, k);
+      double nf = 0.5 * (por[c] + por[c - sd]);
+      double res = bm[c] - nf * (p[c] - p[c - sd]) * ih + nb_sum(g, d, c, i, j, k, u, nf) - ap[c] * u[c];
+      s2 += res * res;
+    }
+    J->partial[r] = s2;
+  }
+}
+
+static double mom_residual(granula_grid *g, mom_job *J, int64_t nr) {
+  J->partial = g->rowbuf;
+  granula__parallel_for(g->ctx, nr, 1, resid_rows, J);
+  return sqrt(granula__grid_row_sum(g, nr, g->rowbuf));
+}
+
+int granula__mom_solve(granula_grid *g) {
+  int total = 0;
+  for (int d = 0; d < 3; d++) {
+    mom_job J;
+    int64_t nr = njob_rows(&J, g, d);
+    if (!nr) continue;
+    double r0 = mom_residual(g, &J, nr);
+    if (!(r0 > 0.0)) continue;
+    int it = 0;
+    while (it < g->m_maxit) {
+      for (int rep = 0; rep < 2 && it < g->m_maxit; rep++, it++) {
+        for (int col = 0; col < 2; col++) {
+          J.colour = col;
+          granula__parallel_for(g->ctx, nr, 1, sweep_rows, &J);
+          granula__grid_fill_face(g, d, g->u[d], 1);
+        }
+      }
+      double rr = mom_residual(g, &J, nr);
+      if (!isfinite(rr)) return GRANULA_E_UNSTABLE;
+      if (rr <= g->m_rtol * r0) break;
+    }
+    if (it > total) total = it;
+  }
+  g->last_miters = total;
+  return GRANULA_OK;
+}
+
+static void hbya_rows(void *arg, int64_t rb, int64_t re, int w) {
+  (void)w;
+  const mom_job *J = arg;
+  granula_grid *g = J->g;
+  const int d = J->d;
+  const int64_t sd = g->s[d];
+  const double *por = g->por, *ap = g->ap[d], *bm = g->bm[d], *u = g->u[d];
+  double *hb = g->hb[d];
+  for (int64_t r = rb; r < re; r++) {
+    int64_t j, k;
+    job_rows(J, r, &j, &k);
+    for (int64_t i = J->lo[0]; i <= J->hi[0]; i++) {
+      int64_t c = grid_idx(g, i, j, k);
+      double nf = 0.5 * (por[c] + por[c - sd]);
+      hb[c] = (bm[c] + nb_sum(g, d, c, i, j, k, u, nf)) / ap[c];
+    }
+  }
+}
+
+/* HbyA = (b + sum a_nb u_nb) / a_P on unknown faces; on boundary faces the
+ * fixed velocity (walls, inlets) or, on pressure/outflow faces, the value
+ * of the adjacent face corrected for the porosity difference so that a
+ * fluid at rest stays hydrostatic. */
+void granula__mom_hbya(granula_grid *g) {
+  for (int d = 0; d < 3; d++) {
+    mom_job J;
+    int64_t nr = njob_rows(&J, g, d);
+    if (nr) granula__parallel_for(g->ctx, nr, 1, hbya_rows, &J);
+  }
+  const int64_t *n = g->n, *s = g->s;
+  for (int d = 0; d < 3; d++) {
+    if (g->periodic[d]) continue;
+    int e1 = (d + 1) % 3, e2 = (d + 2) % 3;
+    for (int side = 0; side < 2; side++) {
+      int f = 2 * d + side;
+      int dir = g->bc[f] == GRANULA_BC_PRESSURE || g->bc[f] == GRANULA_BC_OUTFLOW;
+      int64_t id = side ? n[d] + 1 : 1, adj = side ? n[d] : 2;
+      for (int64_t q2 = 1; q2 <= n[e2]; q2++)
+        for (int64_t q1 = 1; q1 <= n[e1]; q1++) {
+          int64_t base = q1 * s[e1] + q2 * s[e2];
+          int64_t c = base + id * s[d];
+          int64_t cell = base + (side ? n[d] : 1) * s[d];
+          if (!dir) {
+            g->hb[d][c] = g->u[d][c];
+            continue;
+          }
+          double nb = g->por[cell];
+          if (n[d] >= 2) {
+            int64_t ca = base + adj * s[d];
+            double na = 0.5 * (g->por[ca] + g->por[ca - s[d]]);
+            g->hb[d][c] = g->hb[d][ca] + (nb - na) * g->rho * g->grav[d] / g->ap[d][ca];
+          } else {
+            g->hb[d][c] = (g->rho * g->poro[cell] * g->uo[d][c] / g->dt + nb * g->rho * g->grav[d] + g->src[d][cell]) /
+                          g->ap[d][c];
+          }
+        }
+    }
+  }
+  for (int d = 0; d < 3; d++) granula__grid_fill_face(g, d, g->hb[d], 0);
+}

@@ -1,0 +1,199 @@
+/* One PISO step (Issa 1986) for the porosity-weighted equations:
+ *   1. momentum predictor with the pressure of the last step (momentum.c);
+ *   2. >= 2 correctors: HbyA = (b + sum a_nb u_nb) / a_P from the latest
+ *      velocities, then the pressure equation that continuity demands,
+ *        div( n_f^2 / a_P grad p ) = div( n_f HbyA ) + (n^new - n^old) / dt,
+ *      (pressure.c), then u = HbyA - (n_f / a_P) grad p on every face.
+ * After the last corrector div(n u) + dn/dt equals the residual of the
+ * pressure solve. */
+#include "grid_internal.h"
+
+#include <string.h>
+
+typedef struct {
+  granula_grid *g;
+} piso_job;
+
+/* flux n_f u of the last step, the convecting field of this step */
+static void make_phi(granula_grid *g) {
+  const int64_t *n = g->n;
+  for (int d = 0; d < 3; d++) {
+    const double *u = g->u[d], *por = g->por;
+    double *ph = g->phi[d];
+    int64_t sd = g->s[d];
+    for (int64_t k = 1; k <= n[2] + (d == 2); k++)
+      for (int64_t j = 1; j <= n[1] + (d == 1); j++)
+        for (int64_t i = 1; i <= n[0] + (d == 0); i++) {
+          int64_t c = grid_idx(g, i, j, k);
+          ph[c] = 0.5 * (por[c] + por[c - sd]) * u[c];
+        }
+    granula__grid_fill_face(g, d, ph, 0);
+  }
+}
+
+static inline int is_dir(const granula_grid *g, int f) {
+  return g->bc[f] == GRANULA_BC_PRESSURE || g->bc[f] == GRANULA_BC_OUTFLOW;
+}
+
+/* right-hand side of the pressure equation (conductance form, A p = b) */
+static void rhs_rows(void *arg, int64_t rb, int64_t re, int w) {
+  (void)w;
+  piso_job *J = arg;
+  granula_grid *g = J->g;
+  const int64_t *n = g->n, *s = g->s;
+  const double idt = 1.0 / g->dt;
+  const double *por = g->por, *poro = g->poro;
+  const double *t0 = g->lev[0].t[0], *t1 = g->lev[0].t[1], *t2 = g->lev[0].t[2];
+  const double *tt[3] = {t0, t1, t2};
+  double *b = g->cg_b;
+  for (int64_t r = rb; r < re; r++) {
+    int64_t j = 1 + r % n[1], k = 1 + r / n[1];
+    double m2 = 0.0;
+    for (int64_t i = 1; i <= n[0]; i++) {
+      int64_t c = grid_idx(g, i, j, k);
+      int64_t ijk[3] = {i, j, k};
+      double div = (por[c] - poro[c]) * idt, extra = 0.0, mag = fabs(div);
+      for (int d = 0; d < 3; d++) {
+        const double *hb = g->hb[d];
+        int64_t sd = s[d];
+        double nlo = 0.5 * (por[c] + por[c - sd]), nhi = 0.5 * (por[c] + por[c + sd]);
+        div += (nhi * hb[c + sd] - nlo * hb[c]) / g->h[d];
+        mag += (fabs(nhi * hb[c + sd]) + fabs(nlo * hb[c])) / g->h[d];
+        if (!g->periodic[d]) {
+          if (ijk[d] == 1 && is_dir(g, 2 * d)) extra += tt[d][c] * g->bcv[2 * d][0];
+          if (ijk[d] == n[d] && is_dir(g, 2 * d + 1)) extra += tt[d][c + sd] * g->bcv[2 * d + 1][0];
+        }
+      }
+      b[c] = -div + extra;
+      m2 += mag * mag;
+    }
+    g->rowbuf[r] = m2;
+  }
+}
+
+/* u = HbyA - (n_f / a_P) grad p on unknown and Dirichlet faces */
+static void correct(granula_grid *g) {
+  const int64_t *n = g->n, *s = g->s;
+  const double *p = g->p, *por = g->por;
+  for (int d = 0; d < 3; d++) {
+    double *u = g->u[d];
+    const double *hb = g->hb[d], *ap = g->ap[d];
+    int64_t sd = s[d];
+    double ih = 1.0 / g->h[d];
+    int64_t lo[3], hi[3];
+    if (granula__grid_face_unknown_range(g, d, lo, hi)) {
+      for (int64_t k = lo[2]; k <= hi[2]; k++)
+        for (int64_t j = lo[1]; j <= hi[1]; j++)
+          for (int64_t i = lo[0]; i <= hi[0]; i++) {
+            int64_t c = grid_idx(g, i, j, k);
+            double nf = 0.5 * (por[c] + por[c - sd]);
+            u[c] = hb[c] - nf / ap[c] * (p[c] - p[c - sd]) * ih;
+          }
+    }
+    if (!g->periodic[d]) {
+      int e1 = (d + 1) % 3, e2 = (d + 2) % 3;
+      for (int side = 0; side < 2; side++) {
+        int f = 2 * d + side;
+        if (!is_dir(g, f)) continue;
+        double pb = g->bcv[f][0];
+        int64_t id = side ? n[d] + 1 : 1;
+        for (int64_t q2 = 1; q2 <= n[e2]; q2++)
+          for (int64_t q1 = 1; q1 <= n[e1]; q1++) {
+            int64_t base = q1 * s[e1] + q2 * s[e2];
+            int64_t c = base + id * sd, cell = base + (side ? n[d] : 1) * sd;
+            double nb = por[cell];
+            double grad = side ? (pb - p[cell]) * 2.0 * ih : (p[cell] - pb) * 2.0 * ih;
+            u[c] = hb[c] - nb / ap[c] * grad;
+          }
+      }
+    }
+    granula__grid_fill_face(g, d, u, 1);
+  }
+}
+
+/* max |div(n u) + dn/dt| dt, boundary mass fluxes, finiteness */
+void granula__grid_divergence(granula_grid *g, double *maxdiv) {
+  const int64_t *n = g->n, *s = g->s;
+  const double *por = g->por, *poro = g->poro;
+  double m = 0.0;
+  for (int64_t k = 1; k <= n[2]; k++)
+    for (int64_t j = 1; j <= n[1]; j++)
+      for (int64_t i = 1; i <= n[0]; i++) {
+        int64_t c = grid_idx(g, i, j, k);
+        double div = (por[c] - poro[c]) / g->dt;
+        for (int d = 0; d < 3; d++) {
+          int64_t sd = s[d];
+          double nlo = 0.5 * (por[c] + por[c - sd]), nhi = 0.5 * (por[c] + por[c + sd]);
+          div += (nhi * g->u[d][c + sd] - nlo * g->u[d][c]) / g->h[d];
+        }
+        double a = fabs(div) * g->dt;
+        if (!(a <= m)) m = a;
+      }
+  *maxdiv = m;
+  double V = g->h[0] * g->h[1] * g->h[2];
+  for (int d = 0; d < 3; d++) {
+    int e1 = (d + 1) % 3, e2 = (d + 2) % 3;
+    double A = V / g->h[d];
+    for (int side = 0; side < 2; side++) {
+      int64_t id = side ? n[d] + 1 : 1;
+      double sum = 0.0;
+      for (int64_t q2 = 1; q2 <= n[e2]; q2++)
+        for (int64_t q1 = 1; q1 <= n[e1]; q1++) {
+          int64_t base = q1 * s[e1] + q2 * s[e2];
+          int64_t c = base + id * s[d], cell = base + (side ? n[d] : 1) * s[d];
+          double nf = 0.5 * (por[cell] + por[side ? cell + s[d] : cell - s[d]]);
+          sum += nf * g->u[d][c];
+        }
+      g->bflux[2 * d + side] = (side ? 1.0 : -1.0) * g->rho * A * sum;
+    }
+  }
+}
+
+int granula__piso_step(granula_grid *g) {
+  size_t bytes = g->ntot * sizeof(double);
+  granula__grid_fill_cell(g, g->por, 1);
+  granula__grid_fill_cell(g, g->poro, 1);
+  granula__grid_apply_bc_normal(g, g->u);
+  for (int d = 0; d < 3; d++) {
+    granula__grid_fill_face(g, d, g->u[d], 1);
+    memcpy(g->uo[d], g->u[d], bytes);
+  }
+  memcpy(g->po, g->p, bytes);
+  if (g->turb == GRANULA_TURB_K_EPSILON) {
+    memcpy(g->ko, g->k, bytes);
+    memcpy(g->epso, g->eps, bytes);
+    granula__keps_viscosity(g);
+  }
+  make_phi(g);
+  granula__mom_assemble(g);
+  int st = granula__mom_solve(g);
+  if (st != GRANULA_OK)
+    return granula__error(g->ctx, st, "granula_grid_step: momentum predictor diverged at step %lld", (long long)g->step);
+  granula__pressure_coefficients(g);
+  int itsum = 0;
+  double rel = 0.0;
+  piso_job J = {g};
+  for (int corr = 0; corr < g->piso_corr; corr++) {
+    granula__mom_hbya(g);
+    granula__parallel_for(g->ctx, g->nrows, 1, rhs_rows, &J);
+    /* the right-hand side is a sum of terms of this size: its round-off floor */
+    g->p_floor = 1e-13 * sqrt(granula__grid_row_sum(g, g->nrows, g->rowbuf));
+    int it = 0;
+    st = granula__pressure_solve(g, &it, &rel);
+    itsum += it;
+    if (st == GRANULA_E_UNSTABLE)
+      return granula__error(g->ctx, st, "granula_grid_step: non-finite pressure at step %lld; rolled back", (long long)g->step);
+    if (st != GRANULA_OK) return st;
+    correct(g);
+  }
+  g->last_piters = itsum;
+  g->last_pres = rel;
+  if (g->turb == GRANULA_TURB_K_EPSILON) granula__keps_step(g);
+  double md;
+  granula__grid_divergence(g, &md);
+  g->last_div = md;
+  if (!isfinite(md))
+    return granula__error(g->ctx, GRANULA_E_UNSTABLE, "granula_grid_step: non-finite velocity at step %lld; rolled back",
+                          (long long)g->step);
+  return GRANULA_OK;
+}

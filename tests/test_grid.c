@@ -1,0 +1,630 @@
+/* Fluid grid: API contract, analytic validation (hydrostatics, Poiseuille,
+ * Couette, Darcy-Brinkman, porosity step, moving porosity), momentum
+ * bookkeeping, determinism across thread counts, rollback, allocation
+ * failure.  Sizes are reduced so the suite runs in well under a minute;
+ * refinement studies at larger sizes are in tests/validate/grid_*.c. */
+#include "check_util.h"
+
+#include <stdio.h>
+#include <string.h>
+
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+
+/* ------------------------------------------------------------ helpers */
+
+static granula_grid *mkgrid(granula_ctx *c, int64_t nx, int64_t ny, int64_t nz, double lx, double ly, double lz) {
+  granula_grid *g = NULL;
+  int64_t n[3] = {nx, ny, nz};
+  double lo[3] = {0, 0, 0}, hi[3] = {lx, ly, lz};
+  GR_OK(c, granula_grid_create(c, n, lo, hi, &g));
+  return g;
+}
+
+static void periodic(granula_ctx *c, granula_grid *g, int axis) {
+  GR_OK(c, granula_grid_set_bc(g, 2 * axis, GRANULA_BC_PERIODIC, NULL));
+  GR_OK(c, granula_grid_set_bc(g, 2 * axis + 1, GRANULA_BC_PERIODIC, NULL));
+}
+
+static int64_t ncells(granula_grid *g) {
+  int64_t n[3];
+  granula_grid_get_geometry(g, n, NULL, NULL, NULL);
+  return n[0] * n[1] * n[2];
+}
+
+static double *field(granula_grid *g, int f, int nc) {
+  double *a = malloc(sizeof(double) * (size_t)(ncells(g) * nc));
+  ck_assert_ptr_nonnull(a);
+  ck_assert_int_eq(granula_grid_get(g, f, a), GRANULA_OK);
+  return a;
+}
+
+static void set_uniform(granula_ctx *c, granula_grid *g, int f, int nc, const double *v) {
+  int64_t m = ncells(g);
+  double *a = malloc(sizeof(double) * (size_t)(m * nc));
+  for (int64_t i = 0; i < m; i++)
+    for (int q = 0; q < nc; q++) a[i * nc + q] = v[q];
+  GR_OK(c, granula_grid_set(g, f, a));
+  free(a);
+}
+
+/* step until the velocity changes by less than tol (max norm) per block of
+ * `block` steps; returns the number of steps */
+static int64_t run_steady(granula_ctx *c, granula_grid *g, int64_t block, double tol, int64_t maxsteps) {
+  int64_t m = ncells(g), done = 0;
+  double *a = malloc(sizeof(double) * (size_t)(3 * m)), *b = malloc(sizeof(double) * (size_t)(3 * m));
+  granula_grid_get(g, GRANULA_G_VELOCITY, a);
+  while (done < maxsteps) {
+    GR_OK(c, granula_grid_step(g, block));
+    done += block;
+    granula_grid_get(g, GRANULA_G_VELOCITY, b);
+    double dmax = 0, umax = 0;
+    for (int64_t i = 0; i < 3 * m; i++) {
+      dmax = fmax(dmax, fabs(b[i] - a[i]));
+      umax = fmax(umax, fabs(b[i]));
+    }
+    memcpy(a, b, sizeof(double) * (size_t)(3 * m));
+    if (dmax <= tol * fmax(umax, 1e-300)) break;
+  }
+  free(a);
+  free(b);
+  return done;
+}
+
+/* ------------------------------------------------------------ API contract */
+
+START_TEST(api_validation) {
+  granula_ctx *c = gr_ctx();
+  granula_grid *g = NULL;
+  int64_t n[3] = {4, 4, 4}, bad[3] = {4, 0, 4};
+  double lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1}, hibad[3] = {1, 0, 1};
+  ck_assert_int_eq(granula_grid_create(c, bad, lo, hi, &g), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_create(c, n, lo, hibad, &g), GRANULA_E_INVALID);
+  ck_assert_ptr_null(g);
+  GR_OK(c, granula_grid_create(c, n, lo, hi, &g));
+  ck_assert_int_eq(granula_grid_set_fluid(g, 0.0, 1e-3), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_set_fluid(g, 1000.0, -1.0), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_set_fluid(g, NAN, 1e-3), GRANULA_E_INVALID);
+  char msg[256];
+  granula_ctx_last_error(c, msg, sizeof msg);
+  ck_assert_ptr_nonnull(strstr(msg, "density"));
+  ck_assert_int_eq(granula_grid_set_bc(g, 6, GRANULA_BC_SLIP, NULL), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_set_bc(g, 0, 99, NULL), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_set_timestep(g, 0.0), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_set_turbulence(g, 7), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_set_param(g, GRANULA_GP_PISO_CORRECTORS, 1), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_set_param(g, 999, 1), GRANULA_E_NOTFOUND);
+  double v;
+  GR_OK(c, granula_grid_get_param(g, GRANULA_GP_PISO_CORRECTORS, &v));
+  ck_assert(v == 2.0);
+  /* field validation: porosity outside (0, 1], NaN, negative beta; nothing changes */
+  double por[64];
+  for (int i = 0; i < 64; i++) por[i] = 0.5;
+  por[17] = 1.5;
+  ck_assert_int_eq(granula_grid_set(g, GRANULA_G_POROSITY, por), GRANULA_E_INVALID);
+  granula_ctx_last_error(c, msg, sizeof msg);
+  ck_assert_ptr_nonnull(strstr(msg, "porosity"));
+  por[17] = 0.0;
+  ck_assert_int_eq(granula_grid_set(g, GRANULA_G_POROSITY, por), GRANULA_E_INVALID);
+  por[17] = NAN;
+  ck_assert_int_eq(granula_grid_set(g, GRANULA_G_POROSITY, por), GRANULA_E_INVALID);
+  double *got = field(g, GRANULA_G_POROSITY, 1);
+  for (int i = 0; i < 64; i++) ck_assert(got[i] == 1.0);
+  free(got);
+  por[17] = -1.0;
+  ck_assert_int_eq(granula_grid_set(g, GRANULA_G_EXCHANGE, por), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_set(g, GRANULA_G_NU_T, por), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_set(g, 77, por), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_get(g, GRANULA_G_K, por), GRANULA_E_STATE);
+  ck_assert_int_eq(granula_grid_measure(g, 77, &v), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_boundary_flux(g, -1, &v), GRANULA_E_INVALID);
+  /* stepping needs dt */
+  ck_assert_int_eq(granula_grid_step(g, 1), GRANULA_E_STATE);
+  GR_OK(c, granula_grid_set_timestep(g, 1e-3));
+  /* a periodic face paired with a wall */
+  GR_OK(c, granula_grid_set_bc(g, 0, GRANULA_BC_PERIODIC, NULL));
+  ck_assert_int_eq(granula_grid_step(g, 1), GRANULA_E_STATE);
+  granula_ctx_last_error(c, msg, sizeof msg);
+  ck_assert_ptr_nonnull(strstr(msg, "periodic"));
+  GR_OK(c, granula_grid_set_bc(g, 1, GRANULA_BC_PERIODIC, NULL));
+  GR_OK(c, granula_grid_step(g, 1));
+  /* a closed box with net inflow has no solution: refused */
+  double vin[3] = {0, 0.1, 0};
+  GR_OK(c, granula_grid_set_bc(g, 2, GRANULA_BC_VELOCITY, vin));
+  ck_assert_int_eq(granula_grid_step(g, 1), GRANULA_E_STATE);
+  granula_ctx_last_error(c, msg, sizeof msg);
+  ck_assert_ptr_nonnull(strstr(msg, "pressure reference"));
+  /* ... and is fine with an outflow face */
+  GR_OK(c, granula_grid_set_bc(g, 3, GRANULA_BC_OUTFLOW, NULL));
+  GR_OK(c, granula_grid_step(g, 2));
+  /* a closed box whose porosity drops would need to lose fluid: refused */
+  GR_OK(c, granula_grid_set_bc(g, 2, GRANULA_BC_NOSLIP, NULL));
+  GR_OK(c, granula_grid_set_bc(g, 3, GRANULA_BC_NOSLIP, NULL));
+  for (int i = 0; i < 64; i++) por[i] = 0.9;
+  GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
+  ck_assert_int_eq(granula_grid_step(g, 1), GRANULA_E_STATE);
+  double st;
+  GR_OK(c, granula_grid_measure(g, GRANULA_GM_STEP, &st));
+  ck_assert(st == 3.0);
+  int64_t gn[3];
+  double gh[3];
+  GR_OK(c, granula_grid_get_geometry(g, gn, NULL, NULL, gh));
+  ck_assert(gn[1] == 4 && gh[2] == 0.25);
+  GR_OK(c, granula_grid_destroy(g));
+  GR_OK(c, granula_ctx_destroy(c));
+}
+END_TEST
+
+/* Courant number above the limit: refused, nothing changes.  A blow-up
+ * inside a step: GRANULA_E_UNSTABLE and the last good state is kept. */
+START_TEST(courant_and_rollback) {
+  granula_ctx *c = gr_ctx();
+  granula_grid *g = mkgrid(c, 8, 8, 1, 1, 1, 0.125);
+  periodic(c, g, 0);
+  periodic(c, g, 2);
+  GR_OK(c, granula_grid_set_fluid(g, 1.0, 0.01));
+  GR_OK(c, granula_grid_set_timestep(g, 0.01));
+  double u0[3] = {20.0, 0, 0}; /* C = 20 * 0.01 / 0.125 = 1.6 > 1 */
+  set_uniform(c, g, GRANULA_G_VELOCITY, 3, u0);
+  ck_assert_int_eq(granula_grid_step(g, 1), GRANULA_E_UNSTABLE);
+  char msg[256];
+  granula_ctx_last_error(c, msg, sizeof msg);
+  ck_assert_ptr_nonnull(strstr(msg, "Courant"));
+  double cn, t;
+  GR_OK(c, granula_grid_measure(g, GRANULA_GM_COURANT, &cn));
+  ck_assert(fabs(cn - 1.6) < 1e-12);
+  GR_OK(c, granula_grid_measure(g, GRANULA_GM_TIME, &t));
+  ck_assert(t == 0.0);
+  /* a good step, then a source so strong that one step runs away */
+  double u1[3] = {1.0, 0, 0};
+  set_uniform(c, g, GRANULA_G_VELOCITY, 3, u1);
+  GR_OK(c, granula_grid_step(g, 3));
+  double *before = field(g, GRANULA_G_VELOCITY, 3), *pb = field(g, GRANULA_G_PRESSURE, 1);
+  double f[3] = {1e9, 0, 0};
+  set_uniform(c, g, GRANULA_G_SOURCE, 3, f);
+  ck_assert_int_eq(granula_grid_step(g, 1), GRANULA_E_UNSTABLE);
+  double *after = field(g, GRANULA_G_VELOCITY, 3), *pa = field(g, GRANULA_G_PRESSURE, 1);
+  ck_assert(memcmp(before, after, sizeof(double) * 3 * 64) == 0);
+  ck_assert(memcmp(pb, pa, sizeof(double) * 64) == 0);
+  GR_OK(c, granula_grid_measure(g, GRANULA_GM_STEP, &t));
+  ck_assert(t == 3.0);
+  free(before);
+  free(after);
+  free(pa);
+  free(pb);
+  GR_OK(c, granula_grid_destroy(g));
+  GR_OK(c, granula_ctx_destroy(c));
+}
+END_TEST
+
+START_TEST(allocation_failure) {
+  /* every allocation of create may fail: NOMEM, nothing leaks; the context stays usable */
+  int64_t n[3] = {8, 6, 4};
+  double lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
+  int succeeded = 0;
+  for (long k = 0; k < 200 && !succeeded; k++) {
+    gr_fail_alloc a = {k, 0, 0};
+    granula_ctx *c = NULL;
+    if (granula_ctx_create(gr_fail_alloc_fn, &a, &c) != GRANULA_OK) continue;
+    granula_grid *g = NULL;
+    int st = granula_grid_create(c, n, lo, hi, &g);
+    if (st == GRANULA_OK) {
+      succeeded = 1;
+      ck_assert_int_eq(granula_grid_set_timestep(g, 1e-3), GRANULA_OK);
+      /* steady stepping allocates nothing: no budget left, and it still steps */
+      a.budget = a.count;
+      ck_assert_int_eq(granula_grid_step(g, 3), GRANULA_OK);
+      granula_grid_destroy(g);
+    } else {
+      ck_assert_int_eq(st, GRANULA_E_NOMEM);
+      ck_assert_ptr_null(g);
+    }
+    ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+    ck_assert_int_eq(a.live, 0);
+  }
+  ck_assert(succeeded);
+}
+END_TEST
+
+/* ------------------------------------------------------------ hydrostatics */
+
+/* Fluid at rest under gravity with an open (pressure) top over a bed of
+ * random porosity: stays at rest and p = p0 + rho g (z - z_top) exactly.
+ * The discrete hydrostatic state is an exact solution of the scheme (the
+ * face fluxes vanish identically), so the only error is the pressure
+ * solver's: relative residual 1e-9 in the 2-norm over ~500 cells bounds the
+ * velocity at ~1e-9 sqrt(N) g dt; we allow |u| <= 1e-7 g dt and
+ * |p - p_exact| <= 1e-8 rho g H. */
+START_TEST(hydrostatic_open_top) {
+  granula_ctx *c = gr_ctx();
+  granula_grid *g = mkgrid(c, 6, 5, 16, 0.6, 0.5, 1.6);
+  double grav[3] = {0, 0, -9.81}, p0[3] = {1.0e5, 0, 0};
+  GR_OK(c, granula_grid_set_gravity(g, grav));
+  GR_OK(c, granula_grid_set_bc(g, 5, GRANULA_BC_PRESSURE, p0));
+  periodic(c, g, 1);
+  GR_OK(c, granula_grid_set_bc(g, 0, GRANULA_BC_SLIP, NULL));
+  int64_t m = ncells(g);
+  double *por = malloc(sizeof(double) * (size_t)m);
+  srand(7);
+  for (int64_t i = 0; i < m; i++) por[i] = 0.35 + 0.65 * rand() / (double)RAND_MAX;
+  GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
+  double dt = 0.01;
+  GR_OK(c, granula_grid_set_timestep(g, dt));
+  GR_OK(c, granula_grid_step(g, 10));
+  double *u = field(g, GRANULA_G_VELOCITY, 3), *p = field(g, GRANULA_G_PRESSURE, 1);
+  double umax = 0, perr = 0;
+  for (int64_t k = 0; k < 16; k++)
+    for (int64_t i = 0; i < 30; i++) {
+      int64_t cidx = k * 30 + i;
+      double z = (k + 0.5) * 0.1;
+      perr = fmax(perr, fabs(p[cidx] - (1.0e5 + 1000.0 * -9.81 * (z - 1.6))));
+      for (int d = 0; d < 3; d++) umax = fmax(umax, fabs(u[3 * cidx + d]));
+    }
+  ck_assert_msg(umax <= 1e-7 * 9.81 * dt, "|u| = %g", umax);
+  ck_assert_msg(perr <= 1e-8 * 1000.0 * 9.81 * 1.6, "p error %g Pa", perr);
+  double fl;
+  GR_OK(c, granula_grid_boundary_flux(g, 5, &fl));
+  ck_assert(fabs(fl) < 1e-7 * 1000.0 * 9.81 * dt * 0.3);
+  free(u);
+  free(p);
+  free(por);
+  GR_OK(c, granula_grid_destroy(g));
+  GR_OK(c, granula_ctx_destroy(c));
+}
+END_TEST
+
+/* Closed box (no pressure reference): the pressure has zero volume mean and
+ * its gradient is rho g; same tolerances as above. */
+START_TEST(hydrostatic_closed_box) {
+  granula_ctx *c = gr_ctx();
+  granula_grid *g = mkgrid(c, 4, 8, 8, 0.4, 0.8, 0.8);
+  double grav[3] = {0, -3.0, -9.81};
+  GR_OK(c, granula_grid_set_gravity(g, grav));
+  GR_OK(c, granula_grid_set_fluid(g, 1200.0, 0.01));
+  GR_OK(c, granula_grid_set_timestep(g, 0.02));
+  GR_OK(c, granula_grid_step(g, 5));
+  double *u = field(g, GRANULA_G_VELOCITY, 3), *p = field(g, GRANULA_G_PRESSURE, 1);
+  double umax = 0, perr = 0;
+  for (int64_t k = 0; k < 8; k++)
+    for (int64_t j = 0; j < 8; j++)
+      for (int64_t i = 0; i < 4; i++) {
+        int64_t q = i + 4 * (j + 8 * k);
+        double y = (j + 0.5) * 0.1 - 0.4, z = (k + 0.5) * 0.1 - 0.4;
+        perr = fmax(perr, fabs(p[q] - 1200.0 * (-3.0 * y - 9.81 * z)));
+        for (int d = 0; d < 3; d++) umax = fmax(umax, fabs(u[3 * q + d]));
+      }
+  ck_assert_msg(umax <= 1e-7 * 9.81 * 0.02, "|u| = %g", umax);
+  ck_assert_msg(perr <= 1e-8 * 1200.0 * 9.81 * 0.8, "p error %g", perr);
+  free(u);
+  free(p);
+  GR_OK(c, granula_grid_destroy(g));
+  GR_OK(c, granula_ctx_destroy(c));
+}
+END_TEST
+
+/* ------------------------------------------------------------ channel flows */
+
+/* Body-force-driven plane Poiseuille flow, periodic in x and z, walls at
+ * y = 0, 1: u = G y (1 - y) / (2 mu).  Returns the max error relative to
+ * the centreline speed G / (8 mu). */
+static double poiseuille_error(int ny) {
+  granula_ctx *c = gr_ctx();
+  granula_grid *g = mkgrid(c, 4, ny, 1, 1.0, 1.0, 1.0 / ny);
+  periodic(c, g, 0);
+  periodic(c, g, 2);
+  double mu = 0.5, G = 4.0, umax = G / (8 * mu);
+  GR_OK(c, granula_grid_set_fluid(g, 1.0, mu));
+  double f[3] = {G, 0, 0};
+  set_uniform(c, g, GRANULA_G_SOURCE, 3, f);
+  GR_OK(c, granula_grid_set_timestep(g, 0.05));
+  run_steady(c, g, 20, 1e-13, 4000);
+  double *u = field(g, GRANULA_G_VELOCITY, 3);
+  double err = 0;
+  for (int j = 0; j < ny; j++) {
+    double y = (j + 0.5) / ny;
+    for (int i = 0; i < 4; i++) err = fmax(err, fabs(u[3 * (i + 4 * j)] - G * y * (1 - y) / (2 * mu)));
+  }
+  double div;
+  GR_OK(c, granula_grid_measure(g, GRANULA_GM_DIVERGENCE, &div));
+  ck_assert(div < 1e-12);
+  free(u);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+  return err / umax;
+}
+
+/* Second order: the wall treatment (ghost velocity) makes the discrete
+ * solution exact up to a uniform offset G h^2 / (8 mu), i.e. a relative
+ * error h^2 exactly; we require the observed order to be within 0.1 of 2
+ * and the error at ny = 32 below 1.1 h^2. */
+START_TEST(poiseuille_order) {
+  double e8 = poiseuille_error(8), e16 = poiseuille_error(16), e32 = poiseuille_error(32);
+  double o1 = log2(e8 / e16), o2 = log2(e16 / e32);
+  fprintf(stderr, "grid: Poiseuille rel. error %.3e %.3e %.3e, order %.3f %.3f\n", e8, e16, e32, o1, o2);
+  ck_assert_msg(fabs(o1 - 2.0) < 0.1 && fabs(o2 - 2.0) < 0.1, "orders %g %g", o1, o2);
+  ck_assert_msg(e32 < 1.1 / (32.0 * 32.0), "e32 = %g", e32);
+}
+END_TEST
+
+/* Plane Couette flow (top wall at U, bottom at rest): linear, which the
+ * second-order scheme reproduces to round-off on any grid; tolerance 1e-9 U
+ * (steady-state convergence). */
+START_TEST(couette) {
+  granula_ctx *c = gr_ctx();
+  int ny = 10;
+  granula_grid *g = mkgrid(c, 3, ny, 1, 0.3, 1.0, 0.1);
+  periodic(c, g, 0);
+  periodic(c, g, 2);
+  double U = 0.2, top[3] = {U, 0, 0};
+  GR_OK(c, granula_grid_set_bc(g, 3, GRANULA_BC_NOSLIP, top));
+  GR_OK(c, granula_grid_set_fluid(g, 1.0, 0.2));
+  GR_OK(c, granula_grid_set_timestep(g, 0.1));
+  run_steady(c, g, 20, 1e-14, 5000);
+  double *u = field(g, GRANULA_G_VELOCITY, 3), err = 0;
+  for (int j = 0; j < ny; j++)
+    for (int i = 0; i < 3; i++) err = fmax(err, fabs(u[3 * (i + 3 * j)] - U * (j + 0.5) / ny));
+  fprintf(stderr, "grid: Couette max error %.3e (U = %g)\n", err, U);
+  ck_assert_msg(err < 1e-9 * U, "err %g", err);
+  free(u);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
+/* Darcy-Brinkman channel: uniform porosity n and resistance beta, body
+ * force G: n mu u'' - beta u + G = 0, u(0) = u(H) = 0:
+ * u = G/beta (1 - cosh(l (y - H/2)) / cosh(l H / 2)), l^2 = beta / (n mu).
+ * With l H = 8 and 32 cells the second-order truncation error is about
+ * (l h)^2 / 12 ~ 5e-3 of the boundary-layer variation; tolerance 1e-2 of
+ * the plateau G / beta.  Also checked: the plateau itself (Darcy) to 1e-6. */
+START_TEST(darcy_brinkman) {
+  granula_ctx *c = gr_ctx();
+  int ny = 32;
+  granula_grid *g = mkgrid(c, 2, ny, 1, 0.1, 1.0, 1.0 / ny);
+  periodic(c, g, 0);
+  periodic(c, g, 2);
+  double n = 0.4, mu = 0.1, l = 8.0, beta = l * l * n * mu, G = 2.0;
+  GR_OK(c, granula_grid_set_fluid(g, 1.0, mu));
+  double nn[1] = {n}, bb[1] = {beta}, f[3] = {G, 0, 0};
+  set_uniform(c, g, GRANULA_G_POROSITY, 1, nn);
+  set_uniform(c, g, GRANULA_G_EXCHANGE, 1, bb);
+  set_uniform(c, g, GRANULA_G_SOURCE, 3, f);
+  GR_OK(c, granula_grid_set_timestep(g, 0.05));
+  run_steady(c, g, 20, 1e-13, 4000);
+  double *u = field(g, GRANULA_G_VELOCITY, 3), err = 0, plateau = G / beta;
+  for (int j = 0; j < ny; j++) {
+    double y = (j + 0.5) / ny;
+    double ex = plateau * (1 - cosh(l * (y - 0.5)) / cosh(l * 0.5));
+    err = fmax(err, fabs(u[3 * (2 * j)] - ex));
+  }
+  fprintf(stderr, "grid: Darcy-Brinkman max error %.3e of plateau\n", err / plateau);
+  ck_assert_msg(err < 1e-2 * plateau, "err %g", err / plateau);
+  ck_assert(fabs(u[3 * (2 * (ny / 2))] - plateau * (1 - 1 / cosh(l * 0.5) * cosh(l / (2.0 * ny)))) < 1e-2 * plateau);
+  free(u);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
+/* Flow through a step change of porosity (n = 1 | 0.4, slip side walls,
+ * velocity inlet, pressure outlet): the superficial velocity n u is the same
+ * on every face (continuity, to the pressure tolerance 1e-9), the
+ * interstitial velocity jumps by 1/0.4 and inflow = outflow. */
+START_TEST(porosity_step) {
+  granula_ctx *c = gr_ctx();
+  int nx = 20;
+  granula_grid *g = mkgrid(c, nx, 3, 3, 2.0, 0.3, 0.3);
+  double U = 0.1, vin[3] = {U, 0, 0};
+  GR_OK(c, granula_grid_set_bc(g, 0, GRANULA_BC_VELOCITY, vin));
+  GR_OK(c, granula_grid_set_bc(g, 1, GRANULA_BC_PRESSURE, NULL));
+  for (int f = 2; f < 6; f++) GR_OK(c, granula_grid_set_bc(g, f, GRANULA_BC_SLIP, NULL));
+  GR_OK(c, granula_grid_set_fluid(g, 1000.0, 1e-3));
+  int64_t m = ncells(g);
+  double *por = malloc(sizeof(double) * (size_t)m);
+  for (int64_t q = 0; q < m; q++) por[q] = (q % nx) < nx / 2 ? 1.0 : 0.4;
+  GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
+  GR_OK(c, granula_grid_set_timestep(g, 0.1));
+  /* the start from rest leaves round-off transverse motion of ~1e-8 U that
+   * decays within ~150 steps; 200 steps take 0.1 s */
+  GR_OK(c, granula_grid_step(g, 200));
+  double *u = field(g, GRANULA_G_VELOCITY, 3), err = 0;
+  for (int64_t q = 0; q < m; q++) {
+    int64_t i = q % nx;
+    if (i == nx / 2 || i == nx / 2 - 1) continue; /* cells averaging faces across the jump */
+    err = fmax(err, fabs(por[q] * u[3 * q] - U) / U);
+    err = fmax(err, fabs(u[3 * q + 1]) / U + fabs(u[3 * q + 2]) / U);
+  }
+  double fin, fout;
+  GR_OK(c, granula_grid_boundary_flux(g, 0, &fin));
+  GR_OK(c, granula_grid_boundary_flux(g, 1, &fout));
+  fprintf(stderr, "grid: porosity step max |n u - U|/U = %.3e, in %.6e out %.6e kg/s\n", err, fin, fout);
+  ck_assert_msg(err < 1e-9, "err %g", err);
+  ck_assert(fabs(fin + 1000.0 * U * 0.09) < 1e-12);
+  ck_assert(fabs(fin + fout) < 1e-9 * fabs(fin));
+  free(u);
+  free(por);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
+/* A prescribed porosity n(z, t) = 0.6 + 0.2 sin(w t) z / H in a column with a
+ * closed bottom and an open top: continuity demands the superficial
+ * velocity n w(z) = -int_0^z dn/dt, which the solver must meet with
+ * divergence residual at solver tolerance (GM_DIVERGENCE <= 1e-10) and,
+ * discretely, n_f w_f = -sum_{cells below} (n^{k+1} - n^k)/dt h to 1e-9
+ * relative. */
+START_TEST(moving_porosity) {
+  granula_ctx *c = gr_ctx();
+  int nz = 16;
+  double H = 1.0, w = 2.0 * M_PI, dt = 0.01;
+  granula_grid *g = mkgrid(c, 2, 2, nz, 0.2, 0.2, H);
+  periodic(c, g, 0);
+  periodic(c, g, 1);
+  GR_OK(c, granula_grid_set_bc(g, 5, GRANULA_BC_PRESSURE, NULL));
+  GR_OK(c, granula_grid_set_fluid(g, 1000.0, 1e-3));
+  GR_OK(c, granula_grid_set_timestep(g, dt));
+  int64_t m = ncells(g);
+  double *por = malloc(sizeof(double) * (size_t)m), *pold = malloc(sizeof(double) * (size_t)m);
+  double maxdiv = 0, maxerr = 0, maxflux = 0;
+  for (int s = 0; s <= 30; s++) {
+    double t = s * dt;
+    memcpy(pold, por, sizeof(double) * (size_t)m);
+    for (int64_t q = 0; q < m; q++) {
+      double z = (q / 4 + 0.5) * H / nz;
+      por[q] = 0.6 + 0.2 * sin(w * t) * z / H;
+    }
+    GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
+    GR_OK(c, granula_grid_step(g, 1));
+    if (s == 0) continue; /* before the first step the set porosity is the initial one */
+    double div;
+    GR_OK(c, granula_grid_measure(g, GRANULA_GM_DIVERGENCE, &div));
+    maxdiv = fmax(maxdiv, div);
+    /* face k+1 (top of cell k): n_f w_f from the cell-centred w (average of
+     * the faces below and above), compared with the integral */
+    double *u = field(g, GRANULA_G_VELOCITY, 3);
+    double below = 0, wface = 0; /* w at the bottom face of cell k */
+    for (int k = 0; k < nz; k++) {
+      int64_t q = 4 * k;
+      double wc = u[3 * q + 2], wtop = 2 * wc - wface;
+      below += -(por[q] - pold[q]) / dt * H / nz;
+      double ntop = k + 1 < nz ? 0.5 * (por[q] + por[q + 4]) : por[q];
+      maxerr = fmax(maxerr, fabs(ntop * wtop - below));
+      maxflux = fmax(maxflux, fabs(below));
+      wface = wtop;
+    }
+    free(u);
+  }
+  fprintf(stderr, "grid: moving porosity max dt*div %.3e, flux error %.3e of %.3e\n", maxdiv, maxerr, maxflux);
+  ck_assert_msg(maxdiv < 1e-10, "div %g", maxdiv);
+  ck_assert_msg(maxerr < 1e-9 * maxflux, "err %g", maxerr);
+  free(por);
+  free(pold);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
+/* ------------------------------------------------------------ bookkeeping */
+
+/* Periodic in x and y, slip walls in z: the total momentum changes only by
+ * gravity and the applied source.  A Taylor-Green vortex on a uniform
+ * drift keeps pressure gradients and convection active.  The convective
+ * and viscous fluxes telescope and -n grad p sums to zero (uniform n); the
+ * only other contribution is the PISO splitting error (the last corrector
+ * leaves neighbour values one iterate behind), measured at ~4e-6 of the
+ * momentum added with 4 correctors (~1e-4 with 2); bound 2e-5. */
+START_TEST(momentum_bookkeeping) {
+  granula_ctx *c = gr_ctx();
+  int nx = 16, ny = 16, nz = 2;
+  granula_grid *g = mkgrid(c, nx, ny, nz, 1.0, 1.0, 0.125);
+  periodic(c, g, 0);
+  periodic(c, g, 1);
+  GR_OK(c, granula_grid_set_bc(g, 4, GRANULA_BC_SLIP, NULL));
+  GR_OK(c, granula_grid_set_bc(g, 5, GRANULA_BC_SLIP, NULL));
+  double rho = 1.0, n = 0.7, gx = 0.5, fy = 0.3;
+  GR_OK(c, granula_grid_set_fluid(g, rho, 0.002));
+  GR_OK(c, granula_grid_set_param(g, GRANULA_GP_PISO_CORRECTORS, 4));
+  double grav[3] = {gx, 0, 0}, f[3] = {0, fy, 0}, nn[1] = {n};
+  GR_OK(c, granula_grid_set_gravity(g, grav));
+  set_uniform(c, g, GRANULA_G_SOURCE, 3, f);
+  set_uniform(c, g, GRANULA_G_POROSITY, 1, nn);
+  int64_t m = ncells(g);
+  double *u = malloc(sizeof(double) * (size_t)(3 * m));
+  for (int64_t q = 0; q < m; q++) {
+    double x = (q % nx + 0.5) / nx, y = ((q / nx) % ny + 0.5) / ny;
+    u[3 * q] = 0.2 + 0.5 * sin(2 * M_PI * x) * cos(2 * M_PI * y);
+    u[3 * q + 1] = -0.5 * cos(2 * M_PI * x) * sin(2 * M_PI * y);
+    u[3 * q + 2] = 0;
+  }
+  GR_OK(c, granula_grid_set(g, GRANULA_G_VELOCITY, u));
+  GR_OK(c, granula_grid_set_timestep(g, 0.02));
+  GR_OK(c, granula_grid_step(g, 1)); /* the set field is projected first */
+  double P0[3], P1[3], t0, t1, V = 0.125;
+  GR_OK(c, granula_grid_measure(g, GRANULA_GM_MOMENTUM, P0));
+  GR_OK(c, granula_grid_measure(g, GRANULA_GM_TIME, &t0));
+  GR_OK(c, granula_grid_step(g, 30));
+  GR_OK(c, granula_grid_measure(g, GRANULA_GM_MOMENTUM, P1));
+  GR_OK(c, granula_grid_measure(g, GRANULA_GM_TIME, &t1));
+  double dx = (P1[0] - P0[0]) - rho * n * gx * V * (t1 - t0), dy = (P1[1] - P0[1]) - fy * V * (t1 - t0);
+  double added = fmax(rho * n * gx, fy) * V * (t1 - t0);
+  fprintf(stderr, "grid: momentum bookkeeping error x %.3e y %.3e z %.3e of %.3e added\n", dx, dy, P1[2], added);
+  ck_assert_msg(fabs(dx) < 2e-5 * added && fabs(dy) < 2e-5 * added, "dx %g dy %g", dx, dy);
+  ck_assert(fabs(P1[2]) < 1e-12);
+  free(u);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
+/* ------------------------------------------------------------ determinism */
+
+static void run_scene(int threads, double **uo, double **po) {
+  granula_ctx *c = gr_ctx();
+  GR_OK(c, granula_ctx_set_threads(c, threads));
+  int nx = 24, ny = 12, nz = 10;
+  granula_grid *g = mkgrid(c, nx, ny, nz, 2.4, 1.2, 1.0);
+  double vin[3] = {0.05, 0, 0}, grav[3] = {0, 0, -9.81};
+  GR_OK(c, granula_grid_set_bc(g, 0, GRANULA_BC_VELOCITY, vin));
+  GR_OK(c, granula_grid_set_bc(g, 1, GRANULA_BC_OUTFLOW, NULL));
+  GR_OK(c, granula_grid_set_bc(g, 5, GRANULA_BC_PRESSURE, NULL));
+  periodic(c, g, 1);
+  GR_OK(c, granula_grid_set_gravity(g, grav));
+  int64_t m = ncells(g);
+  double *por = malloc(sizeof(double) * (size_t)m), *beta = malloc(sizeof(double) * (size_t)m);
+  for (int64_t q = 0; q < m; q++) {
+    double x = (q % nx + 0.5) * 0.1, z = (q / (nx * ny) + 0.5) * 0.1;
+    por[q] = (x - 1.2) * (x - 1.2) + (z - 0.3) * (z - 0.3) < 0.16 ? 0.4 : 1.0;
+    beta[q] = por[q] < 1 ? 50.0 : 0.0;
+  }
+  GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
+  GR_OK(c, granula_grid_set(g, GRANULA_G_EXCHANGE, beta));
+  GR_OK(c, granula_grid_set_timestep(g, 0.02));
+  GR_OK(c, granula_grid_step(g, 10));
+  *uo = field(g, GRANULA_G_VELOCITY, 3);
+  *po = field(g, GRANULA_G_PRESSURE, 1);
+  free(por);
+  free(beta);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+
+START_TEST(threads_bitwise) {
+  double *u1, *p1, *u2, *p2;
+  run_scene(1, &u1, &p1);
+  run_scene(2, &u2, &p2);
+  int64_t m = 24 * 12 * 10;
+  ck_assert(memcmp(u1, u2, sizeof(double) * (size_t)(3 * m)) == 0);
+  ck_assert(memcmp(p1, p2, sizeof(double) * (size_t)m) == 0);
+  double umax = 0;
+  for (int64_t q = 0; q < 3 * m; q++) umax = fmax(umax, fabs(u1[q]));
+  ck_assert(umax > 0.05); /* the scene really flows */
+  free(u1);
+  free(u2);
+  free(p1);
+  free(p2);
+}
+END_TEST
+
+Suite *granula_suite_grid(void) {
+  Suite *s = suite_create("grid");
+  TCase *t = tcase_create("api");
+  tcase_add_test(t, api_validation);
+  tcase_add_test(t, courant_and_rollback);
+  tcase_add_test(t, allocation_failure);
+  suite_add_tcase(s, t);
+  t = tcase_create("laminar");
+  tcase_set_timeout(t, 120);
+  tcase_add_test(t, hydrostatic_open_top);
+  tcase_add_test(t, hydrostatic_closed_box);
+  tcase_add_test(t, poiseuille_order);
+  tcase_add_test(t, couette);
+  tcase_add_test(t, darcy_brinkman);
+  tcase_add_test(t, porosity_step);
+  tcase_add_test(t, moving_porosity);
+  tcase_add_test(t, momentum_bookkeeping);
+  tcase_add_test(t, threads_bitwise);
+  suite_add_tcase(s, t);
+  return s;
+}
