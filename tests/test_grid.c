@@ -563,8 +563,9 @@ END_TEST
 static void run_scene(int threads, double **uo, double **po) {
   granula_ctx *c = gr_ctx();
   GR_OK(c, granula_ctx_set_threads(c, threads));
-  int nx = 24, ny = 12, nz = 10;
-  granula_grid *g = mkgrid(c, nx, ny, nz, 2.4, 1.2, 1.0);
+  /* large enough (> 16k cells) that the sweeps are split between threads */
+  int nx = 64, ny = 24, nz = 12;
+  granula_grid *g = mkgrid(c, nx, ny, nz, 6.4, 2.4, 1.2);
   double vin[3] = {0.05, 0, 0}, grav[3] = {0, 0, -9.81};
   GR_OK(c, granula_grid_set_bc(g, 0, GRANULA_BC_VELOCITY, vin));
   GR_OK(c, granula_grid_set_bc(g, 1, GRANULA_BC_OUTFLOW, NULL));
@@ -575,13 +576,13 @@ static void run_scene(int threads, double **uo, double **po) {
   double *por = malloc(sizeof(double) * (size_t)m), *beta = malloc(sizeof(double) * (size_t)m);
   for (int64_t q = 0; q < m; q++) {
     double x = (q % nx + 0.5) * 0.1, z = (q / (nx * ny) + 0.5) * 0.1;
-    por[q] = (x - 1.2) * (x - 1.2) + (z - 0.3) * (z - 0.3) < 0.16 ? 0.4 : 1.0;
+    por[q] = (x - 3.2) * (x - 3.2) + (z - 0.3) * (z - 0.3) < 0.16 ? 0.4 : 1.0;
     beta[q] = por[q] < 1 ? 50.0 : 0.0;
   }
   GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
   GR_OK(c, granula_grid_set(g, GRANULA_G_EXCHANGE, beta));
   GR_OK(c, granula_grid_set_timestep(g, 0.02));
-  GR_OK(c, granula_grid_step(g, 10));
+  GR_OK(c, granula_grid_step(g, 5));
   *uo = field(g, GRANULA_G_VELOCITY, 3);
   *po = field(g, GRANULA_G_PRESSURE, 1);
   free(por);
@@ -594,7 +595,7 @@ START_TEST(threads_bitwise) {
   double *u1, *p1, *u2, *p2;
   run_scene(1, &u1, &p1);
   run_scene(2, &u2, &p2);
-  int64_t m = 24 * 12 * 10;
+  int64_t m = 64 * 24 * 12;
   ck_assert(memcmp(u1, u2, sizeof(double) * (size_t)(3 * m)) == 0);
   ck_assert(memcmp(p1, p2, sizeof(double) * (size_t)m) == 0);
   double umax = 0;

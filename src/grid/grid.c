@@ -153,6 +153,7 @@ static void grid_free(granula_grid *g) {
     granula__free(ctx, g->bm[d]);
     granula__free(ctx, g->hb[d]);
     granula__free(ctx, g->src[d]);
+    granula__free(ctx, g->an[d]);
   }
   granula__free(ctx, g->p);
   granula__free(ctx, g->po);
@@ -214,7 +215,7 @@ int granula_grid_create(granula_ctx *ctx, const int64_t n[3], const double lo[3]
     ok = (g->u[d] = granula__calloc(ctx, nt, sizeof(double))) && (g->uo[d] = granula__calloc(ctx, nt, sizeof(double))) &&
          (g->phi[d] = granula__calloc(ctx, nt, sizeof(double))) && (g->ap[d] = granula__calloc(ctx, nt, sizeof(double))) &&
          (g->bm[d] = granula__calloc(ctx, nt, sizeof(double))) && (g->hb[d] = granula__calloc(ctx, nt, sizeof(double))) &&
-         (g->src[d] = granula__calloc(ctx, nt, sizeof(double)));
+         (g->src[d] = granula__calloc(ctx, nt, sizeof(double))) && (g->an[d] = granula__calloc(ctx, 6 * nt, sizeof(double)));
   }
   ok = ok && (g->p = granula__calloc(ctx, nt, sizeof(double))) && (g->po = granula__calloc(ctx, nt, sizeof(double))) &&
        (g->por = granula__malloc(ctx, nt * sizeof(double))) && (g->poro = granula__malloc(ctx, nt * sizeof(double))) &&

@@ -36,6 +36,9 @@ typedef struct grid_level {
   double *rowsum; /* one partial per row (ny*nz) */
   /* coarsest level only: CG work */
   double *cp, *cq, *cz;
+  double *band;   /* banded Cholesky factor of the coarsest matrix, or NULL */
+  int64_t bw;     /* its half bandwidth */
+  int banded_ok;  /* factor valid for the current boundary set */
 } grid_level;
 
 struct granula_grid {
@@ -59,6 +62,7 @@ struct granula_grid {
   double *u[3], *uo[3];   /* face velocity, and at the last completed step */
   double *phi[3];         /* n_f u at the start of the step (convecting flux) */
   double *ap[3], *bm[3];  /* momentum diagonal and explicit part (no pressure) */
+  double *an[3];          /* 6 neighbour coefficients per face (-x,+x,-y,+y,-z,+z) */
   double *hb[3];          /* HbyA on unknown faces, boundary values elsewhere */
   double *p, *po;         /* pressure, and at the last completed step */
   double *por, *poro;     /* porosity (new level) and at the last completed step */
@@ -84,6 +88,10 @@ static inline int64_t grid_idx(const granula_grid *g, int64_t i, int64_t j, int6
 
 /* Number of doubles per padded array. */
 static inline size_t grid_ntot(const int64_t N[3]) { return (size_t)(N[0] * N[1] * N[2]); }
+
+/* Rows per parallel block: ~16k cells, so that small grids and coarse
+ * multigrid levels run on the calling thread (no synchronisation cost). */
+static inline int64_t grid_grain(int64_t row_len) { return 16384 / (row_len > 0 ? row_len : 1) + 1; }
 
 /* grid.c: ghost fills and boundary values */
 void granula__grid_fill_cell(const granula_grid *g, double *a, int zero_grad);

@@ -144,7 +144,7 @@ static void assemble_rows(void *arg, int64_t rb, int64_t re, int w) {
   const double rho = g->rho, idt = 1.0 / g->dt;
   const double *restrict por = g->por, *restrict poro = g->poro, *restrict uo = g->uo[d];
   const double *restrict beta = g->beta, *restrict src = g->src[d];
-  double *restrict ap = g->ap[d], *restrict bm = g->bm[d];
+  double *restrict ap = g->ap[d], *restrict bm = g->bm[d], *restrict an6 = g->an[d];
   for (int64_t r = rb; r < re; r++) {
     int64_t j, k;
     job_rows(J, r, &j, &k);
@@ -178,6 +178,7 @@ static void assemble_rows(void *arg, int64_t rb, int64_t re, int w) {
       }
       ap[c] = a;
       bm[c] = b;
+      for (int q = 0; q < 6; q++) an6[6 * c + q] = an[q];
     }
   }
 }
@@ -212,21 +213,17 @@ void granula__mom_assemble(granula_grid *g) {
   for (int d = 0; d < 3; d++) {
     mom_job J;
     int64_t nr = njob_rows(&J, g, d);
-    if (nr) granula__parallel_for(g->ctx, nr, 1, assemble_rows, &J);
+    if (nr) granula__parallel_for(g->ctx, nr, grid_grain(g->n[0]), assemble_rows, &J);
   }
   boundary_ap(g);
 }
 
 /* ---- Gauss-Seidel sweeps, residual and HbyA */
-static inline double nb_sum(const granula_grid *g, int d, int64_t c, int64_t i, int64_t j, int64_t k, const double *u,
-                            double nf) {
-  double F[6], an[6], db;
-  const int64_t ijk[3] = {i, j, k};
-  nb_coeffs(g, d, c, ijk, nf, F, an, &db);
+static inline double nb_sum(const granula_grid *g, int d, int64_t c, const double *u) {
+  const double *a = g->an[d] + 6 * c;
   const int64_t *s = g->s;
-  double sum = 0.0;
-  for (int e = 0; e < 3; e++) sum += an[2 * e] * u[c - s[e]] + an[2 * e + 1] * u[c + s[e]];
-  return sum;
+  return a[0] * u[c - s[0]] + a[1] * u[c + s[0]] + a[2] * u[c - s[1]] + a[3] * u[c + s[1]] + a[4] * u[c - s[2]] +
+         a[5] * u[c + s[2]];
 }
 
 static void sweep_rows(void *arg, int64_t rb, int64_t re, int w) {
@@ -245,7 +242,7 @@ static void sweep_rows(void *arg, int64_t rb, int64_t re, int w) {
     for (int64_t i = i0; i <= J->hi[0]; i += 2) {
       int64_t c = grid_idx(g, i, j, k);
       double nf = 0.5 * (por[c] + por[c - sd]);
-      u[c] = (bm[c] - nf * (p[c] - p[c - sd]) * ih + nb_sum(g, d, c, i, j, k, u, nf)) / ap[c];
+      u[c] = (bm[c] - nf * (p[c] - p[c - sd]) * ih + nb_sum(g, d, c, u)) / ap[c];
     }
   }
 }
@@ -265,7 +262,7 @@ static void resid_rows(void *arg, int64_t rb, int64_t re, int w) {
     for (int64_t i = J->lo[0]; i <= J->hi[0]; i++) {
       int64_t c = grid_idx(g, i, j, k);
       double nf = 0.5 * (por[c] + por[c - sd]);
-      double res = bm[c] - nf * (p[c] - p[c - sd]) * ih + nb_sum(g, d, c, i, j, k, u, nf) - ap[c] * u[c];
+      double res = bm[c] - nf * (p[c] - p[c - sd]) * ih + nb_sum(g, d, c, u) - ap[c] * u[c];
       s2 += res * res;
     }
     J->partial[r] = s2;
@@ -274,7 +271,7 @@ static void resid_rows(void *arg, int64_t rb, int64_t re, int w) {
 
 static double mom_residual(granula_grid *g, mom_job *J, int64_t nr) {
   J->partial = g->rowbuf;
-  granula__parallel_for(g->ctx, nr, 1, resid_rows, J);
+  granula__parallel_for(g->ctx, nr, grid_grain(g->n[0]), resid_rows, J);
   return sqrt(granula__grid_row_sum(g, nr, g->rowbuf));
 }
 
@@ -291,7 +288,7 @@ int granula__mom_solve(granula_grid *g) {
       for (int rep = 0; rep < 2 && it < g->m_maxit; rep++, it++) {
         for (int col = 0; col < 2; col++) {
           J.colour = col;
-          granula__parallel_for(g->ctx, nr, 1, sweep_rows, &J);
+          granula__parallel_for(g->ctx, nr, grid_grain(g->n[0]), sweep_rows, &J);
           granula__grid_fill_face(g, d, g->u[d], 1);
         }
       }
@@ -310,16 +307,14 @@ static void hbya_rows(void *arg, int64_t rb, int64_t re, int w) {
   const mom_job *J = arg;
   granula_grid *g = J->g;
   const int d = J->d;
-  const int64_t sd = g->s[d];
-  const double *por = g->por, *ap = g->ap[d], *bm = g->bm[d], *u = g->u[d];
+  const double *ap = g->ap[d], *bm = g->bm[d], *u = g->u[d];
   double *hb = g->hb[d];
   for (int64_t r = rb; r < re; r++) {
     int64_t j, k;
     job_rows(J, r, &j, &k);
     for (int64_t i = J->lo[0]; i <= J->hi[0]; i++) {
       int64_t c = grid_idx(g, i, j, k);
-      double nf = 0.5 * (por[c] + por[c - sd]);
-      hb[c] = (bm[c] + nb_sum(g, d, c, i, j, k, u, nf)) / ap[c];
+      hb[c] = (bm[c] + nb_sum(g, d, c, u)) / ap[c];
     }
   }
 }
@@ -332,7 +327,7 @@ void granula__mom_hbya(granula_grid *g) {
   for (int d = 0; d < 3; d++) {
     mom_job J;
     int64_t nr = njob_rows(&J, g, d);
-    if (nr) granula__parallel_for(g->ctx, nr, 1, hbya_rows, &J);
+    if (nr) granula__parallel_for(g->ctx, nr, grid_grain(g->n[0]), hbya_rows, &J);
   }
   const int64_t *n = g->n, *s = g->s;
   for (int d = 0; d < 3; d++) {

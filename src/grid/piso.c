@@ -175,7 +175,7 @@ int granula__piso_step(granula_grid *g) {
   piso_job J = {g};
   for (int corr = 0; corr < g->piso_corr; corr++) {
     granula__mom_hbya(g);
-    granula__parallel_for(g->ctx, g->nrows, 1, rhs_rows, &J);
+    granula__parallel_for(g->ctx, g->nrows, grid_grain(g->n[0]), rhs_rows, &J);
     /* the right-hand side is a sum of terms of this size: its round-off floor */
     g->p_floor = 1e-13 * sqrt(granula__grid_row_sum(g, g->nrows, g->rowbuf));
     int it = 0;

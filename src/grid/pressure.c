@@ -42,6 +42,13 @@ static int level_alloc(granula_ctx *ctx, grid_level *L, int coarsest) {
   if (ok && coarsest)
     ok = (L->cp = granula__calloc(ctx, nt, sizeof(double))) && (L->cq = granula__calloc(ctx, nt, sizeof(double))) &&
          (L->cz = granula__calloc(ctx, nt, sizeof(double)));
+  if (ok && coarsest) {
+    /* a direct banded solve if its factor is small (x-fastest order: the half
+     * bandwidth is one xy-plane) */
+    int64_t nc = L->n[0] * L->n[1] * L->n[2];
+    L->bw = L->n[0] * L->n[1];
+    if ((double)nc * (double)(L->bw + 1) <= 4.0e6) ok = (L->band = granula__calloc(ctx, (size_t)(nc * (L->bw + 1)), sizeof(double))) != NULL;
+  }
   return ok;
 }
 
@@ -56,6 +63,7 @@ static void level_free(granula_ctx *ctx, grid_level *L) {
   granula__free(ctx, L->cp);
   granula__free(ctx, L->cq);
   granula__free(ctx, L->cz);
+  granula__free(ctx, L->band);
   memset(L, 0, sizeof *L);
 }
 
@@ -249,7 +257,7 @@ static int64_t nrows(const grid_level *L) { return L->n[1] * L->n[2]; }
 static double ldot(granula_grid *g, grid_level *L, const double *a, const double *b) {
   lev_job J = {.g = g, .L = L, .a = a, .b2 = b};
   int64_t nr = nrows(L);
-  granula__parallel_for(g->ctx, nr, 1, dot_rows, &J);
+  granula__parallel_for(g->ctx, nr, grid_grain(L->n[0]), dot_rows, &J);
   double s = 0.0;
   for (int64_t r = 0; r < nr; r++) s += L->rowsum[r];
   return s;
@@ -257,19 +265,19 @@ static double ldot(granula_grid *g, grid_level *L, const double *a, const double
 
 static void laxpy(granula_grid *g, grid_level *L, double alpha, const double *a, double *y) {
   lev_job J = {.g = g, .L = L, .a = a, .y = y, .alpha = alpha};
-  granula__parallel_for(g->ctx, nrows(L), 1, axpy_rows, &J);
+  granula__parallel_for(g->ctx, nrows(L), grid_grain(L->n[0]), axpy_rows, &J);
 }
 
 static void lxpay(granula_grid *g, grid_level *L, const double *a, double alpha, double *y) {
   lev_job J = {.g = g, .L = L, .a = a, .y = y, .alpha = alpha};
-  granula__parallel_for(g->ctx, nrows(L), 1, xpay_rows, &J);
+  granula__parallel_for(g->ctx, nrows(L), grid_grain(L->n[0]), xpay_rows, &J);
 }
 
 /* remove the mean (singular problems) */
 static void lproject(granula_grid *g, grid_level *L, double *a) {
   lev_job J = {.g = g, .L = L, .a = a};
   int64_t nr = nrows(L);
-  granula__parallel_for(g->ctx, nr, 1, sum_rows, &J);
+  granula__parallel_for(g->ctx, nr, grid_grain(L->n[0]), sum_rows, &J);
   double s = 0.0;
   for (int64_t r = 0; r < nr; r++) s += L->rowsum[r];
   double mean = s / (double)(L->n[0] * L->n[1] * L->n[2]);
@@ -285,13 +293,13 @@ static void lproject(granula_grid *g, grid_level *L, double *a) {
 static void lresid(granula_grid *g, grid_level *L, double *x, const double *b, double *r) {
   level_fill(g, L, x);
   lev_job J = {.g = g, .L = L, .a = x, .b2 = b, .y = r};
-  granula__parallel_for(g->ctx, nrows(L), 1, resid_rows, &J);
+  granula__parallel_for(g->ctx, nrows(L), grid_grain(L->n[0]), resid_rows, &J);
 }
 
 static void lapply(granula_grid *g, grid_level *L, double *x, double *y) {
   level_fill(g, L, x);
   lev_job J = {.g = g, .L = L, .a = x, .y = y};
-  granula__parallel_for(g->ctx, nrows(L), 1, apply_rows, &J);
+  granula__parallel_for(g->ctx, nrows(L), grid_grain(L->n[0]), apply_rows, &J);
 }
 
 static void lsmooth(granula_grid *g, grid_level *L, int sweeps, int reverse) {
@@ -300,7 +308,7 @@ static void lsmooth(granula_grid *g, grid_level *L, int sweeps, int reverse) {
     for (int c = 0; c < 2; c++) {
       level_fill(g, L, L->x);
       J.colour = reverse ? 1 - c : c;
-      granula__parallel_for(g->ctx, nrows(L), 1, smooth_rows, &J);
+      granula__parallel_for(g->ctx, nrows(L), grid_grain(L->n[0]), smooth_rows, &J);
     }
 }
 
@@ -368,6 +376,89 @@ static void diag_setup(grid_level *L) {
       }
 }
 
+/* Banded Cholesky factor of the coarsest matrix (lower band, row i holds
+ * columns i-bw .. i).  A periodic z axis of >= 3 cells couples beyond the band:
+ * then the coarsest level is solved by CG instead.  A singular matrix is
+ * made definite by pinning cell 0 (exact for zero-mean right-hand sides). */
+static void band_factor(granula_grid *g, grid_level *L) {
+  L->banded_ok = 0;
+  if (!L->band || (g->periodic[2] && L->n[2] >= 3)) return;
+  const int64_t nx = L->n[0], ny = L->n[1], nz = L->n[2], nc = nx * ny * nz, bw = L->bw, w = bw + 1;
+  double *B = L->band;
+  memset(B, 0, sizeof(double) * (size_t)(nc * w));
+  for (int64_t k = 1; k <= nz; k++)
+    for (int64_t j = 1; j <= ny; j++)
+      for (int64_t i = 1; i <= nx; i++) {
+        int64_t c = lidx(L, i, j, k), li = (i - 1) + nx * ((j - 1) + ny * (k - 1));
+        B[li * w] += L->dg[c];
+        /* low-side neighbours (and their periodic wraps) give the entries left of the diagonal */
+        int64_t ijk[3] = {i, j, k}, n3[3] = {nx, ny, nz}, str[3] = {1, nx, nx * ny};
+        for (int d = 0; d < 3; d++) {
+          double t = L->t[d][c];
+          if (t == 0.0) continue;
+          int64_t lj;
+          if (g->periodic[d] && n3[d] == 1) {
+            B[li * w] -= 2.0 * t; /* the cell's own low and high face */
+            continue;
+          }
+          if (ijk[d] > 1)
+            lj = li - str[d];
+          else if (g->periodic[d])
+            lj = li + (n3[d] - 1) * str[d];
+          else
+            continue; /* Dirichlet/Neumann boundary: diagonal only */
+          int64_t r = li > lj ? li : lj, col = li > lj ? lj : li;
+          B[r * w + (r - col)] -= t;
+        }
+      }
+  if (g->singular) {
+    for (int64_t q = 1; q < w && q < nc; q++) B[q * w + q] = 0.0; /* column 0 below the diagonal */
+    B[0] = 1.0;
+  }
+  for (int64_t jj = 0; jj < nc; jj++) {
+    int64_t k0 = jj - bw > 0 ? jj - bw : 0;
+    double s = B[jj * w];
+    for (int64_t q = k0; q < jj; q++) s -= B[jj * w + (jj - q)] * B[jj * w + (jj - q)];
+    if (!(s > 0.0)) return; /* not definite (should not happen): fall back to CG */
+    double ljj = sqrt(s);
+    B[jj * w] = ljj;
+    int64_t i1 = jj + bw < nc - 1 ? jj + bw : nc - 1;
+    for (int64_t i = jj + 1; i <= i1; i++) {
+      int64_t q0 = i - bw > 0 ? i - bw : 0;
+      double v = B[i * w + (i - jj)];
+      for (int64_t q = q0; q < jj; q++) v -= B[i * w + (i - q)] * B[jj * w + (jj - q)];
+      B[i * w + (i - jj)] = v / ljj;
+    }
+  }
+  L->banded_ok = 1;
+}
+
+static void band_solve(granula_grid *g, grid_level *L) {
+  const int64_t nx = L->n[0], ny = L->n[1], nz = L->n[2], nc = nx * ny * nz, bw = L->bw, w = bw + 1;
+  const double *B = L->band;
+  double *y = L->cz; /* scratch, compact order */
+  for (int64_t k = 1; k <= nz; k++)
+    for (int64_t j = 1; j <= ny; j++)
+      for (int64_t i = 1; i <= nx; i++) y[(i - 1) + nx * ((j - 1) + ny * (k - 1))] = L->b[lidx(L, i, j, k)];
+  if (g->singular) y[0] = 0.0;
+  for (int64_t i = 0; i < nc; i++) {
+    int64_t q0 = i - bw > 0 ? i - bw : 0;
+    double v = y[i];
+    for (int64_t q = q0; q < i; q++) v -= B[i * w + (i - q)] * y[q];
+    y[i] = v / B[i * w];
+  }
+  for (int64_t i = nc - 1; i >= 0; i--) {
+    int64_t q1 = i + bw < nc - 1 ? i + bw : nc - 1;
+    double v = y[i];
+    for (int64_t q = i + 1; q <= q1; q++) v -= B[q * w + (q - i)] * y[q];
+    y[i] = v / B[i * w];
+  }
+  for (int64_t k = 1; k <= nz; k++)
+    for (int64_t j = 1; j <= ny; j++)
+      for (int64_t i = 1; i <= nx; i++) L->x[lidx(L, i, j, k)] = y[(i - 1) + nx * ((j - 1) + ny * (k - 1))];
+  if (g->singular) lproject(g, L, L->x);
+}
+
 /* Level-0 conductances from the momentum diagonals (after assembly). */
 void granula__pressure_coefficients(granula_grid *g) {
   grid_level *L0 = &g->lev[0];
@@ -402,15 +493,20 @@ void granula__pressure_coefficients(granula_grid *g) {
     coarsen_coeffs(&g->lev[l - 1], &g->lev[l]);
     diag_setup(&g->lev[l]);
   }
+  band_factor(g, &g->lev[g->nlev - 1]);
 }
 
 /* ---------------------------------------------------------------- cycles */
 
 static void coarse_solve(granula_grid *g, grid_level *L) {
-  /* Jacobi-preconditioned CG on L->x = A^-1 L->b, from x = 0 */
   size_t bytes = L->ntot * sizeof(double);
   memset(L->x, 0, bytes);
   if (g->singular) lproject(g, L, L->b);
+  if (L->banded_ok) {
+    band_solve(g, L);
+    return;
+  }
+  /* otherwise Jacobi-preconditioned CG on L->x = A^-1 L->b, from x = 0 */
   memcpy(L->r, L->b, bytes);
   double bn = sqrt(ldot(g, L, L->b, L->b));
   if (!(bn > 0.0)) return;
@@ -425,7 +521,7 @@ static void coarse_solve(granula_grid *g, grid_level *L) {
     double a = rz / pq;
     laxpy(g, L, a, L->cp, L->x);
     laxpy(g, L, -a, L->cq, L->r);
-    if (sqrt(ldot(g, L, L->r, L->r)) <= 1e-6 * bn) break;
+    if (sqrt(ldot(g, L, L->r, L->r)) <= 1e-3 * bn) break;
     for (size_t c = 0; c < L->ntot; c++) L->cz[c] = L->r[c] * L->dinv[c];
     if (g->singular) lproject(g, L, L->cz);
     double rz2 = ldot(g, L, L->r, L->cz);
