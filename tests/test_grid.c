@@ -608,6 +608,107 @@ START_TEST(threads_bitwise) {
 }
 END_TEST
 
+/* ------------------------------------------------------------ k-epsilon */
+
+/* Fully developed turbulent channel (half height delta = 1, u_tau = 1 from
+ * the driving force G = rho u_tau^2 / delta), standard k-epsilon with the
+ * log-law wall functions, 20 cells across 2 delta.  Reference: Dean (1978),
+ * Cf = tau_w / (rho U_m^2 / 2) = 0.073 Re_m^-1/4, Re_m = U_m 2 delta / nu,
+ * required within 10 % (the issue's tolerance; measured -4 % and +2 %).
+ * The mean profile must follow the log law u+ = ln(9.8 y+)/0.41 (thesis Eq.
+ * 3.56) within 3 % at every cell with y+ > 30 and y < 0.3 delta, and the
+ * wall-function friction velocity must balance the driving force. */
+static void turbulent_channel(double Re_tau, double *cf_ratio, double *loglaw_err) {
+  granula_ctx *c = gr_ctx();
+  int ny = 20;
+  double delta = 1, ut = 1, nu = ut * delta / Re_tau, rho = 1;
+  granula_grid *g = mkgrid(c, 1, ny, 1, 20.0, 2 * delta, 20.0);
+  periodic(c, g, 0);
+  periodic(c, g, 2);
+  GR_OK(c, granula_grid_set_fluid(g, rho, nu * rho));
+  double f[3] = {rho * ut * ut / delta, 0, 0}, u0[3] = {15.0, 0, 0};
+  set_uniform(c, g, GRANULA_G_SOURCE, 3, f);
+  set_uniform(c, g, GRANULA_G_VELOCITY, 3, u0);
+  GR_OK(c, granula_grid_set_turbulence(g, GRANULA_TURB_K_EPSILON));
+  GR_OK(c, granula_grid_set_timestep(g, 0.5));
+  run_steady(c, g, 50, 1e-9, 3000);
+  double *u = field(g, GRANULA_G_VELOCITY, 3), *k = field(g, GRANULA_G_K, 1);
+  double Um = 0;
+  for (int j = 0; j < ny; j++) Um += u[3 * j] / ny;
+  double Rem = Um * 2 * delta / nu, Cf = rho * ut * ut / (0.5 * rho * Um * Um);
+  *cf_ratio = Cf / (0.073 * pow(Rem, -0.25));
+  double err = 0;
+  for (int j = 0; j < ny / 2; j++) {
+    double y = (j + 0.5) * 2 * delta / ny, yp = y * ut / nu;
+    if (yp > 30 && y < 0.3 * delta) err = fmax(err, fabs(u[3 * j] / ut - log(9.8 * yp) / 0.41) / (log(9.8 * yp) / 0.41));
+  }
+  *loglaw_err = err;
+  /* wall cell: k = u*^2 / sqrt(C_mu) with u* = u_tau at equilibrium (Eq. 3.58) */
+  ck_assert_msg(fabs(k[0] * sqrt(0.09) - 1.0) < 1e-3, "k_wall %g", k[0]);
+  fprintf(stderr, "grid: k-eps channel Re_tau %g Re_m %.0f Cf/Dean %.4f log-law max dev %.4f\n", Re_tau, Rem, *cf_ratio, err);
+  free(u);
+  free(k);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+
+START_TEST(k_epsilon_channel) {
+  double r1, e1, r2, e2;
+  turbulent_channel(2000.0, &r1, &e1);
+  turbulent_channel(5000.0, &r2, &e2);
+  ck_assert_msg(fabs(r1 - 1) < 0.10 && fabs(r2 - 1) < 0.10, "Cf/Dean %g %g", r1, r2);
+  ck_assert_msg(e1 < 0.03 && e2 < 0.03, "log-law deviation %g %g", e1, e2);
+}
+END_TEST
+
+START_TEST(k_epsilon_api) {
+  granula_ctx *c = gr_ctx();
+  granula_grid *g = mkgrid(c, 4, 4, 4, 1, 1, 1);
+  double k[64];
+  ck_assert_int_eq(granula_grid_get(g, GRANULA_G_EPSILON, k), GRANULA_E_STATE);
+  int64_t before;
+  granula_ctx_memory(c, &before, NULL);
+  GR_OK(c, granula_grid_set_turbulence(g, GRANULA_TURB_K_EPSILON));
+  int64_t after;
+  granula_ctx_memory(c, &after, NULL);
+  ck_assert(after > before); /* a laminar scene does not pay for the k-epsilon fields */
+  GR_OK(c, granula_grid_get(g, GRANULA_G_EPSILON, k));
+  ck_assert(k[5] >= 1e-6); /* thesis Ch. 3.4.4 floor */
+  for (int i = 0; i < 64; i++) k[i] = -1;
+  ck_assert_int_eq(granula_grid_set(g, GRANULA_G_K, k), GRANULA_E_INVALID);
+  for (int i = 0; i < 64; i++) k[i] = 0.01;
+  GR_OK(c, granula_grid_set(g, GRANULA_G_K, k));
+  GR_OK(c, granula_grid_get(g, GRANULA_G_NU_T, k));
+  ck_assert(k[21] > 0);
+  GR_OK(c, granula_grid_set_timestep(g, 0.01));
+  GR_OK(c, granula_grid_step(g, 2));
+  GR_OK(c, granula_grid_set_turbulence(g, GRANULA_TURB_LAMINAR));
+  granula_ctx_memory(c, &after, NULL);
+  ck_assert(after == before);
+  GR_OK(c, granula_grid_get(g, GRANULA_G_NU_T, k));
+  ck_assert(k[21] == 0.0);
+  granula_grid_destroy(g);
+  /* allocation failure of the k-epsilon fields: NOMEM, the grid stays laminar and usable */
+  for (long b = 0; b < 12; b++) {
+    gr_fail_alloc a = {-1, 0, 0};
+    granula_ctx *c2 = NULL;
+    ck_assert_int_eq(granula_ctx_create(gr_fail_alloc_fn, &a, &c2), GRANULA_OK);
+    granula_grid *g2 = mkgrid(c2, 4, 4, 4, 1, 1, 1);
+    a.budget = a.count + b;
+    int st = granula_grid_set_turbulence(g2, GRANULA_TURB_K_EPSILON);
+    ck_assert(st == GRANULA_OK || st == GRANULA_E_NOMEM);
+    if (st == GRANULA_E_NOMEM) ck_assert_int_eq(granula_grid_get(g2, GRANULA_G_K, k), GRANULA_E_STATE);
+    a.budget = -1;
+    GR_OK(c2, granula_grid_set_timestep(g2, 0.01));
+    GR_OK(c2, granula_grid_step(g2, 1));
+    granula_grid_destroy(g2);
+    granula_ctx_destroy(c2);
+    ck_assert_int_eq(a.live, 0);
+  }
+  granula_ctx_destroy(c);
+}
+END_TEST
+
 Suite *granula_suite_grid(void) {
   Suite *s = suite_create("grid");
   TCase *t = tcase_create("api");
@@ -626,6 +727,11 @@ Suite *granula_suite_grid(void) {
   tcase_add_test(t, moving_porosity);
   tcase_add_test(t, momentum_bookkeeping);
   tcase_add_test(t, threads_bitwise);
+  suite_add_tcase(s, t);
+  t = tcase_create("k_epsilon");
+  tcase_set_timeout(t, 120);
+  tcase_add_test(t, k_epsilon_api);
+  tcase_add_test(t, k_epsilon_channel);
   suite_add_tcase(s, t);
   return s;
 }

@@ -124,6 +124,6 @@ void granula__keps_free(granula_grid *g);
 void granula__keps_init(granula_grid *g);
 void granula__keps_step(granula_grid *g);
 void granula__keps_viscosity(granula_grid *g);
-double granula__wall_ustar(double up, double y, double nu, double k);
+double granula__wall_ustar(double up, double y, double nu, double kappa);
 
 #endif
