@@ -410,7 +410,11 @@ END_TEST
 /* Flow through a step change of porosity (n = 1 | 0.4, slip side walls,
  * velocity inlet, pressure outlet): the superficial velocity n u is the same
  * on every face (continuity, to the pressure tolerance 1e-9), the
- * interstitial velocity jumps by 1/0.4 and inflow = outflow. */
+ * interstitial velocity jumps by 1/0.4 and inflow = outflow.  The porous
+ * half carries a Darcy resistance beta: the pressure must be Darcy's,
+ * p = beta q (2 - x) / n^2 in the bed and beta q L / n^2 upstream, to 1e-4
+ * (the only neglected terms are the convective momentum change across the
+ * jump, rho u^2 ~ 1e-5 of the Darcy drop for rho = 1). */
 START_TEST(porosity_step) {
   granula_ctx *c = gr_ctx();
   int nx = 20;
@@ -419,11 +423,15 @@ START_TEST(porosity_step) {
   GR_OK(c, granula_grid_set_bc(g, 0, GRANULA_BC_VELOCITY, vin));
   GR_OK(c, granula_grid_set_bc(g, 1, GRANULA_BC_PRESSURE, NULL));
   for (int f = 2; f < 6; f++) GR_OK(c, granula_grid_set_bc(g, f, GRANULA_BC_SLIP, NULL));
-  GR_OK(c, granula_grid_set_fluid(g, 1000.0, 1e-3));
+  GR_OK(c, granula_grid_set_fluid(g, 1.0, 1e-3));
   int64_t m = ncells(g);
-  double *por = malloc(sizeof(double) * (size_t)m);
-  for (int64_t q = 0; q < m; q++) por[q] = (q % nx) < nx / 2 ? 1.0 : 0.4;
+  double *por = malloc(sizeof(double) * (size_t)m), *beta = malloc(sizeof(double) * (size_t)m), B = 1.0e4;
+  for (int64_t q = 0; q < m; q++) {
+    por[q] = (q % nx) < nx / 2 ? 1.0 : 0.4;
+    beta[q] = por[q] < 1.0 ? B : 0.0;
+  }
   GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
+  GR_OK(c, granula_grid_set(g, GRANULA_G_EXCHANGE, beta));
   GR_OK(c, granula_grid_set_timestep(g, 0.1));
   /* the start from rest leaves round-off transverse motion of ~1e-8 U that
    * decays within ~150 steps; 200 steps take 0.1 s */
@@ -435,14 +443,23 @@ START_TEST(porosity_step) {
     err = fmax(err, fabs(por[q] * u[3 * q] - U) / U);
     err = fmax(err, fabs(u[3 * q + 1]) / U + fabs(u[3 * q + 2]) / U);
   }
-  double fin, fout;
+  double fin, fout, *p = field(g, GRANULA_G_PRESSURE, 1), perr = 0, pd = B * U / (0.4 * 0.4);
+  for (int64_t q = 0; q < m; q++) {
+    double x = (q % nx + 0.5) * 0.1;
+    double ex = x > 1.0 ? pd * (2.0 - x) : pd * 1.0;
+    perr = fmax(perr, fabs(p[q] - ex) / pd);
+  }
   GR_OK(c, granula_grid_boundary_flux(g, 0, &fin));
   GR_OK(c, granula_grid_boundary_flux(g, 1, &fout));
-  fprintf(stderr, "grid: porosity step max |n u - U|/U = %.3e, in %.6e out %.6e kg/s\n", err, fin, fout);
+  fprintf(stderr, "grid: porosity step max |n u - U|/U = %.3e, Darcy pressure error %.3e, in %.6e out %.6e kg/s\n", err,
+          perr, fin, fout);
   ck_assert_msg(err < 1e-9, "err %g", err);
-  ck_assert(fabs(fin + 1000.0 * U * 0.09) < 1e-12);
+  ck_assert_msg(perr < 1e-4, "Darcy pressure error %g", perr);
+  ck_assert(fabs(fin + 1.0 * U * 0.09) < 1e-14);
   ck_assert(fabs(fin + fout) < 1e-9 * fabs(fin));
   free(u);
+  free(p);
+  free(beta);
   free(por);
   granula_grid_destroy(g);
   granula_ctx_destroy(c);

@@ -5,7 +5,8 @@
  * two adjacent cells.  Per unit volume, with F the outward mass fluxes of
  * the control volume (from n_f u of the last step) and D = n_f mu / h^2:
  *   a_P u_P = sum_nb a_nb u_nb + b - n_f (p_P - p_W) / h
- *   a_P  = rho n_f^new / dt + beta_f + sum (max(F, 0) + D)
+ *   a_P  = rho n_f^new / dt + beta_f + sum (max(F, 0) + D),
+ *          beta_f = n_f^2 (beta_W / n_W^2 + beta_E / n_E^2) / 2
  *   a_nb = max(-F, 0) + D                          (implicit upwind + viscous)
  *   b    = rho n_f^old u^old / dt + n_f rho g + f_f + TVD deferred correction.
  * The control-volume fluxes are averages of the cell-face fluxes, so the
@@ -153,7 +154,11 @@ static void assemble_rows(void *arg, int64_t rb, int64_t re, int w) {
       int64_t ijk[3] = {i, j, k};
       double nf = 0.5 * (por[c] + por[c - sd]), nfo = 0.5 * (poro[c] + poro[c - sd]);
       double F[6], an[6], db;
-      double a = rho * nf * idt + 0.5 * (beta[c] + beta[c - sd]) + nb_coeffs(g, d, c, ijk, nf, F, an, &db);
+      /* face resistance such that a piecewise-uniform bed gives the exact
+       * Darcy pressure drop n dp/dx = -beta u across a porosity jump */
+      double nw = por[c - sd], ne = por[c];
+      double betaf = nf * nf * 0.5 * (beta[c - sd] / (nw * nw) + beta[c] / (ne * ne));
+      double a = rho * nf * idt + betaf + nb_coeffs(g, d, c, ijk, nf, F, an, &db);
       double b = rho * nfo * uo[c] * idt + nf * rho * g->grav[d] + 0.5 * (src[c] + src[c - sd]) + db;
       if (g->conv == GRANULA_CONV_VAN_LEER) {
         for (int e = 0; e < 3; e++) {
