@@ -324,7 +324,7 @@ static void hbya_rows(void *arg, int64_t rb, int64_t re, int w) {
   }
 }
 
-/* HbyA = (b + sum a_nb u_nb) / a_P on unknown faces; on boundary faces the
+/* HbyA = (b + sum a_nb u_nb) / a_P (Issa 1986) on unknown faces; on boundary faces the
  * fixed velocity (walls, inlets) or, on pressure/outflow faces, the value
  * of the adjacent face corrected for the porosity difference so that a
  * fluid at rest stays hydrostatic. */

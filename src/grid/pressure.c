@@ -364,8 +364,12 @@ static void coarsen_coeffs(grid_level *F, grid_level *C) {
   }
 }
 
-static void diag_setup(grid_level *L) {
+static void diag_setup(const granula_grid *g, grid_level *L) {
   const int64_t *s = L->s;
+  /* a periodic axis of one cell couples a cell to itself: no contribution to
+   * A, and leaving it in D would only damp the smoother */
+  for (int d = 0; d < 3; d++)
+    if (g->periodic[d] && L->n[d] == 1) memset(L->t[d], 0, L->ntot * sizeof(double));
   for (int64_t k = 1; k <= L->n[2]; k++)
     for (int64_t j = 1; j <= L->n[1]; j++)
       for (int64_t i = 1; i <= L->n[0]; i++) {
@@ -488,10 +492,10 @@ void granula__pressure_coefficients(granula_grid *g) {
         }
     if (g->periodic[d]) granula__grid_fill_face(g, d, t, 0);
   }
-  diag_setup(L0);
+  diag_setup(g, L0);
   for (int l = 1; l < g->nlev; l++) {
     coarsen_coeffs(&g->lev[l - 1], &g->lev[l]);
-    diag_setup(&g->lev[l]);
+    diag_setup(g, &g->lev[l]);
   }
   band_factor(g, &g->lev[g->nlev - 1]);
 }
