@@ -523,6 +523,37 @@ START_TEST(moving_porosity) {
 }
 END_TEST
 
+/* Lid-driven cavity at Re = 100 (all-Neumann pressure, convection-driven):
+ * extremes of u on the vertical and of v on the horizontal centre line
+ * against Ghia, Ghia & Shin (1982): u_min = -0.21090, v_max = 0.17527,
+ * v_min = -0.24533.  With the van Leer scheme on 32^2 cells the measured
+ * deviations are 0.2 %, 0.4 % and 1.0 %; tolerance 3 % (first-order upwind
+ * misses by ~10 %, so this also tests the TVD correction). */
+START_TEST(lid_driven_cavity) {
+  granula_ctx *c = gr_ctx();
+  int N = 32;
+  granula_grid *g = mkgrid(c, N, N, 1, 1.0, 1.0, 1.0 / N);
+  periodic(c, g, 2);
+  double lid[3] = {1.0, 0, 0};
+  GR_OK(c, granula_grid_set_bc(g, 3, GRANULA_BC_NOSLIP, lid));
+  GR_OK(c, granula_grid_set_fluid(g, 1.0, 0.01));
+  GR_OK(c, granula_grid_set_timestep(g, 0.5 / N));
+  run_steady(c, g, 100, 1e-7, 4000);
+  double *u = field(g, GRANULA_G_VELOCITY, 3), umin = 1, vmax = -1, vmin = 1;
+  for (int j = 0; j < N; j++) umin = fmin(umin, 0.5 * (u[3 * (N / 2 - 1 + N * j)] + u[3 * (N / 2 + N * j)]));
+  for (int i = 0; i < N; i++) {
+    double v = 0.5 * (u[3 * (i + N * (N / 2 - 1)) + 1] + u[3 * (i + N * (N / 2)) + 1]);
+    vmax = fmax(vmax, v);
+    vmin = fmin(vmin, v);
+  }
+  fprintf(stderr, "grid: cavity Re 100: u_min %.4f v_max %.4f v_min %.4f (Ghia -0.2109 0.1753 -0.2453)\n", umin, vmax, vmin);
+  ck_assert(gr_reldiff(umin, -0.21090) < 0.03 && gr_reldiff(vmax, 0.17527) < 0.03 && gr_reldiff(vmin, -0.24533) < 0.03);
+  free(u);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
 /* ------------------------------------------------------------ bookkeeping */
 
 /* Periodic in x and y, slip walls in z: the total momentum changes only by
@@ -715,9 +746,11 @@ START_TEST(k_epsilon_api) {
     int st = granula_grid_set_turbulence(g2, GRANULA_TURB_K_EPSILON);
     ck_assert(st == GRANULA_OK || st == GRANULA_E_NOMEM);
     if (st == GRANULA_E_NOMEM) ck_assert_int_eq(granula_grid_get(g2, GRANULA_G_K, k), GRANULA_E_STATE);
-    a.budget = -1;
+    /* stepping (laminar or k-epsilon) allocates nothing */
+    a.budget = a.count;
     GR_OK(c2, granula_grid_set_timestep(g2, 0.01));
-    GR_OK(c2, granula_grid_step(g2, 1));
+    GR_OK(c2, granula_grid_step(g2, 2));
+    a.budget = -1;
     granula_grid_destroy(g2);
     granula_ctx_destroy(c2);
     ck_assert_int_eq(a.live, 0);
@@ -742,6 +775,7 @@ Suite *granula_suite_grid(void) {
   tcase_add_test(t, darcy_brinkman);
   tcase_add_test(t, porosity_step);
   tcase_add_test(t, moving_porosity);
+  tcase_add_test(t, lid_driven_cavity);
   tcase_add_test(t, momentum_bookkeeping);
   tcase_add_test(t, threads_bitwise);
   suite_add_tcase(s, t);
