@@ -100,8 +100,9 @@ void granula__grid_apply_bc_normal(granula_grid *g, double *const u[3]);
 int granula__grid_face_unknown_range(const granula_grid *g, int d, int64_t lo[3], int64_t hi[3]);
 double granula__grid_row_sum(granula_grid *g, int64_t nrows, const double *partials);
 
-/* convection.c: van Leer deferred-correction term of one face */
-double granula__conv_dc(int scheme, double F, double uUU, double uU, double uD, int have_uu);
+/* convection.c: van Leer deferred correction of one momentum control volume */
+double granula__conv_dc_cv(const granula_grid *g, int d, int64_t c, const int64_t ijk[3], const double F[6],
+                           const double *uo);
 
 /* momentum.c */
 void granula__mom_assemble(granula_grid *g);

@@ -119,22 +119,6 @@ static int64_t njob_rows(mom_job *J, granula_grid *g, int d) {
   return J->cnt1 * (J->hi[2] - J->lo[2] + 1);
 }
 
-/* Far-upwind value off steps from face c along axis e (index ie along e):
- * wrapped on a periodic axis, else available only inside the padded array
- * (walls then fall back to upwind).  *ok tells whether it exists. */
-static inline double upstream(const granula_grid *g, const double *u, int64_t c, int e, int d, int64_t ie, int off,
-                              int *ok) {
-  int64_t t = ie + off, ne = g->n[e];
-  if (g->periodic[e]) {
-    t = ((t - 1) % ne + ne) % ne + 1;
-    *ok = 1;
-    return u[c + (t - ie) * g->s[e]];
-  }
-  int64_t maxe = e == d ? ne + 2 : ne + 1;
-  *ok = t >= 0 && t <= maxe;
-  return *ok ? u[c + (t - ie) * g->s[e]] : 0.0;
-}
-
 /* ---- assembly */
 static void assemble_rows(void *arg, int64_t rb, int64_t re, int w) {
   (void)w;
@@ -160,27 +144,7 @@ static void assemble_rows(void *arg, int64_t rb, int64_t re, int w) {
       double betaf = nf * nf * 0.5 * (beta[c - sd] / (nw * nw) + beta[c] / (ne * ne));
       double a = rho * nf * idt + betaf + nb_coeffs(g, d, c, ijk, nf, F, an, &db);
       double b = rho * nfo * uo[c] * idt + nf * rho * g->grav[d] + 0.5 * (src[c] + src[c - sd]) + db;
-      if (g->conv == GRANULA_CONV_VAN_LEER) {
-        for (int e = 0; e < 3; e++) {
-          int64_t ie = ijk[e];
-          int h1, h2, h3, h4;
-          double vm1 = upstream(g, uo, c, e, d, ie, -1, &h1), vp2 = upstream(g, uo, c, e, d, ie, 2, &h2);
-          double vp1 = upstream(g, uo, c, e, d, ie, 1, &h3), vm2 = upstream(g, uo, c, e, d, ie, -2, &h4);
-          double u0 = uo[c], up = uo[c + s[e]], um = uo[c - s[e]];
-          /* + side */
-          double f = F[2 * e + 1];
-          if (f >= 0.0)
-            b -= granula__conv_dc(g->conv, f, vm1, u0, up, h1);
-          else
-            b -= granula__conv_dc(g->conv, f, vp2, up, u0, h2);
-          /* - side */
-          f = F[2 * e];
-          if (f >= 0.0)
-            b -= granula__conv_dc(g->conv, f, vp1, u0, um, h3);
-          else
-            b -= granula__conv_dc(g->conv, f, vm2, um, u0, h4);
-        }
-      }
+      if (g->conv == GRANULA_CONV_VAN_LEER) b -= granula__conv_dc_cv(g, d, c, ijk, F, uo);
       ap[c] = a;
       bm[c] = b;
       for (int q = 0; q < 6; q++) an6[6 * c + q] = an[q];

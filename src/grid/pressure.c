@@ -314,28 +314,51 @@ static void lsmooth(granula_grid *g, grid_level *L, int sweeps, int reverse) {
 
 /* ---------------------------------------------------------------- transfer */
 
-static void restrict_to(grid_level *F, grid_level *C, const double *rf, double *bc) {
+/* restriction (sum of the children), over coarse rows */
+static void restrict_rows(void *arg, int64_t rb, int64_t re, int w) {
+  (void)w;
+  lev_job *J = arg;
+  const grid_level *F = J->L, *C = J->C;
+  const double *rf = J->a;
+  double *bc = J->y;
   int64_t f0 = C->coarsened[0] ? 2 : 1, f1 = C->coarsened[1] ? 2 : 1, f2 = C->coarsened[2] ? 2 : 1;
-  for (int64_t k = 1; k <= C->n[2]; k++)
-    for (int64_t j = 1; j <= C->n[1]; j++)
-      for (int64_t i = 1; i <= C->n[0]; i++) {
-        double s = 0.0;
-        for (int64_t c = 0; c < f2; c++)
-          for (int64_t b = 0; b < f1; b++)
-            for (int64_t a = 0; a < f0; a++)
-              s += rf[lidx(F, f0 * (i - 1) + 1 + a, f1 * (j - 1) + 1 + b, f2 * (k - 1) + 1 + c)];
-        bc[lidx(C, i, j, k)] = s;
-      }
+  for (int64_t r = rb; r < re; r++) {
+    ROW_LOOP(C, r, j, k)
+    for (int64_t i = 1; i <= C->n[0]; i++) {
+      double s = 0.0;
+      for (int64_t c = 0; c < f2; c++)
+        for (int64_t b = 0; b < f1; b++)
+          for (int64_t a = 0; a < f0; a++)
+            s += rf[lidx(F, f0 * (i - 1) + 1 + a, f1 * (j - 1) + 1 + b, f2 * (k - 1) + 1 + c)];
+      bc[lidx(C, i, j, k)] = s;
+    }
+  }
 }
 
-static void prolong_add(grid_level *F, grid_level *C, const double *xc, double *xf) {
+/* piecewise-constant prolongation added to the fine vector, over fine rows */
+static void prolong_rows(void *arg, int64_t rb, int64_t re, int w) {
+  (void)w;
+  lev_job *J = arg;
+  const grid_level *F = J->L, *C = J->C;
+  const double *xc = J->a;
+  double *xf = J->y;
   int64_t f0 = C->coarsened[0] ? 2 : 1, f1 = C->coarsened[1] ? 2 : 1, f2 = C->coarsened[2] ? 2 : 1;
-  for (int64_t k = 1; k <= F->n[2]; k++)
-    for (int64_t j = 1; j <= F->n[1]; j++) {
-      int64_t bf = lidx(F, 0, j, k);
-      int64_t bcn = lidx(C, 0, (j - 1) / f1 + 1, (k - 1) / f2 + 1);
-      for (int64_t i = 1; i <= F->n[0]; i++) xf[bf + i] += xc[bcn + (i - 1) / f0 + 1];
-    }
+  for (int64_t r = rb; r < re; r++) {
+    ROW_LOOP(F, r, j, k)
+    int64_t bf = lidx(F, 0, j, k);
+    int64_t bcn = lidx(C, 0, (j - 1) / f1 + 1, (k - 1) / f2 + 1);
+    for (int64_t i = 1; i <= F->n[0]; i++) xf[bf + i] += xc[bcn + (i - 1) / f0 + 1];
+  }
+}
+
+static void restrict_to(granula_grid *g, grid_level *F, grid_level *C, const double *rf, double *bc) {
+  lev_job J = {.g = g, .L = F, .C = C, .a = rf, .y = bc};
+  granula__parallel_for(g->ctx, nrows(C), grid_grain(C->n[0] * 4), restrict_rows, &J);
+}
+
+static void prolong_add(granula_grid *g, grid_level *F, grid_level *C, const double *xc, double *xf) {
+  lev_job J = {.g = g, .L = F, .C = C, .a = xc, .y = xf};
+  granula__parallel_for(g->ctx, nrows(F), grid_grain(F->n[0]), prolong_rows, &J);
 }
 
 /* coarse conductances from the fine ones (see the top comment) */
@@ -545,9 +568,9 @@ static void vcycle(granula_grid *g, int l) {
   memset(L->x, 0, L->ntot * sizeof(double));
   lsmooth(g, L, NU_PRE, 0);
   lresid(g, L, L->x, L->b, L->r);
-  restrict_to(L, C, L->r, C->b);
+  restrict_to(g, L, C, L->r, C->b);
   vcycle(g, l + 1);
-  prolong_add(L, C, C->x, L->x);
+  prolong_add(g, L, C, C->x, L->x);
   lsmooth(g, L, NU_POST, 1);
 }
 
