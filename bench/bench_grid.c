@@ -6,7 +6,8 @@
  * floor, open (pressure) top, gravity, a porous block (n = 0.4, beta = 200
  * kg/(m^3 s)) in the lower half: every term of the solver is active.  The
  * time is the best of 3 repetitions of `nsteps` steps after a warm-up (the
- * machine is shared; best-of-n filters interference).
+ * machine is shared; best-of-n filters interference); both the wall clock
+ * and the process CPU time (summed over threads) are reported.
  * Usage: bench_grid [max_cells]   (default 1.1e6) */
 #include "granula.h"
 
@@ -18,6 +19,14 @@
 static double now(void) {
   struct timespec t;
   clock_gettime(CLOCK_MONOTONIC, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+/* CPU time of the process (all threads): on a loaded machine this is a
+ * steadier measure of the work than the wall clock */
+static double cpu(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
   return t.tv_sec + 1e-9 * t.tv_nsec;
 }
 
@@ -69,9 +78,9 @@ static void run(int64_t nx, int64_t ny, int64_t nz, int threads, int nsteps) {
   double cold;
   granula_grid_measure(g, GRANULA_GM_PRESSURE_ITERS, &cold);
   CHECK(granula_grid_step(g, 2)); /* warm-up */
-  double best = 1e300, its = 0, mits = 0;
+  double best = 1e300, bestcpu = 1e300, its = 0, mits = 0;
   for (int rep = 0; rep < 3; rep++) {
-    double t0 = now();
+    double t0 = now(), c0 = cpu();
     double itsum = 0, msum = 0, v;
     for (int s = 0; s < nsteps; s++) {
       CHECK(granula_grid_step(g, 1));
@@ -80,8 +89,9 @@ static void run(int64_t nx, int64_t ny, int64_t nz, int threads, int nsteps) {
       granula_grid_measure(g, GRANULA_GM_MOMENTUM_ITERS, &v);
       msum += v;
     }
-    double t = now() - t0;
+    double t = now() - t0, tc = cpu() - c0;
     if (t < best) best = t;
+    if (tc < bestcpu) bestcpu = tc;
     its = itsum / nsteps / 2.0; /* 2 PISO correctors per step */
     mits = msum / nsteps;
   }
@@ -90,10 +100,10 @@ static void run(int64_t nx, int64_t ny, int64_t nz, int threads, int nsteps) {
   double cfl, div;
   granula_grid_measure(g, GRANULA_GM_COURANT, &cfl);
   granula_grid_measure(g, GRANULA_GM_DIVERGENCE, &div);
-  printf("%4lld x %4lld x %4lld %9lld cells  threads %d  %8.1f ns/cell-step  %5.2f p-iters/solve (cold %4.1f)  "
-         "%5.1f m-sweeps  %6.0f B/cell  (C %.2f, dt*div %.1e)\n",
-         (long long)nx, (long long)ny, (long long)nz, (long long)m, threads, best / nsteps / m * 1e9, its, cold / 2.0,
-         mits, (double)mem / m, cfl, div);
+  printf("%4lld x %4lld x %4lld %8lld cells  thr %d  wall %7.1f  cpu %7.1f ns/cell-step  %5.2f p-iters/solve (cold %4.1f)  "
+         "%4.1f m-sweeps  %5.0f B/cell  (C %.2f, dt*div %.1e)\n",
+         (long long)nx, (long long)ny, (long long)nz, (long long)m, threads, best / nsteps / m * 1e9,
+         bestcpu / nsteps / m * 1e9, its, cold / 2.0, mits, (double)mem / m, cfl, div);
   fflush(stdout);
   free(a);
   granula_grid_destroy(g);

@@ -466,6 +466,42 @@ START_TEST(porosity_step) {
 }
 END_TEST
 
+/* Permeameter (thesis Ch. 6.1): a column of porous sample (n = 0.45, Darcy
+ * resistance beta) between a pressure inlet on top and a pressure outlet at
+ * the bottom, gravity along -z, slip side walls.  Steady Darcy flow:
+ * n dp/dz = n rho g_z - beta u, u = q / n, so the superficial velocity is
+ * q = n^2 (rho g_z - dp/dz) / beta, with dp/dz = (p_top - p_bot) / H (both
+ * pressures at the faces).  Only the convective term (zero in 1-D steady
+ * flow) and the solver tolerance separate the scheme from this: 1e-8. */
+START_TEST(permeameter) {
+  granula_ctx *c = gr_ctx();
+  int nz = 20;
+  double H = 0.05, n = 0.45, beta = 4.0e5, rho = 1000.0, gz = -9.81;
+  granula_grid *g = mkgrid(c, 3, 3, nz, 0.0075, 0.0075, H);
+  for (int f = 0; f < 4; f++) GR_OK(c, granula_grid_set_bc(g, f, GRANULA_BC_SLIP, NULL));
+  double ptop[3] = {1000.0 + rho * 9.81 * H, 0, 0}, pbot[3] = {0, 0, 0}; /* 1 kPa excess head on top */
+  GR_OK(c, granula_grid_set_bc(g, 5, GRANULA_BC_PRESSURE, ptop));
+  GR_OK(c, granula_grid_set_bc(g, 4, GRANULA_BC_OUTFLOW, pbot));
+  double grav[3] = {0, 0, gz}, nn[1] = {n}, bb[1] = {beta};
+  GR_OK(c, granula_grid_set_gravity(g, grav));
+  set_uniform(c, g, GRANULA_G_POROSITY, 1, nn);
+  set_uniform(c, g, GRANULA_G_EXCHANGE, 1, bb);
+  GR_OK(c, granula_grid_set_timestep(g, 1e-3));
+  run_steady(c, g, 20, 1e-12, 4000);
+  double q = n * n * (rho * gz - (ptop[0] - pbot[0]) / H) / beta; /* < 0: downward */
+  double *u = field(g, GRANULA_G_VELOCITY, 3), err = 0;
+  for (int64_t m = 0; m < ncells(g); m++) err = fmax(err, fabs(n * u[3 * m + 2] - q) / fabs(q));
+  double fout;
+  GR_OK(c, granula_grid_boundary_flux(g, 4, &fout));
+  fprintf(stderr, "grid: permeameter q = %.6e m/s (Darcy %.6e), max rel. error %.2e\n", u[2] * n, q, err);
+  ck_assert_msg(err < 1e-8, "err %g", err);
+  ck_assert(gr_reldiff(fout, -rho * q * 0.0075 * 0.0075) < 1e-8);
+  free(u);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
 /* A prescribed porosity n(z, t) = 0.6 + 0.2 sin(w t) z / H in a column with a
  * closed bottom and an open top: continuity demands the superficial
  * velocity n w(z) = -int_0^z dn/dt, which the solver must meet with
@@ -775,6 +811,7 @@ Suite *granula_suite_grid(void) {
   tcase_add_test(t, darcy_brinkman);
   tcase_add_test(t, porosity_step);
   tcase_add_test(t, moving_porosity);
+  tcase_add_test(t, permeameter);
   tcase_add_test(t, lid_driven_cavity);
   tcase_add_test(t, momentum_bookkeeping);
   tcase_add_test(t, threads_bitwise);
