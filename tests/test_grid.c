@@ -590,6 +590,55 @@ START_TEST(lid_driven_cavity) {
 }
 END_TEST
 
+/* A settling (compacting) bed drives excess pore pressure: in the lower half
+ * of a column with a closed bottom and an open top the porosity drops at the
+ * rate r, the expelled fluid (superficial flux q = r z) crosses the bed
+ * against its Darcy resistance beta, and the excess pressure is
+ * p_e(z) = beta r (h_b^2 - z^2) / (2 n^2) in the bed, ~0 above it (no
+ * gravity here, so p is the excess).  The discrete Darcy balance reproduces
+ * this up to the half-cell at the bed surface, beta r h^2 / (8 n^2), i.e.
+ * 0.1 % of the bottom value on 40 cells, and the slow compaction leaves
+ * n and the flow quasi-steady; tolerance 1 %.  Without dn/dt in the pressure
+ * equation p_e would be zero. */
+START_TEST(compacting_bed_pore_pressure) {
+  granula_ctx *c = gr_ctx();
+  int nz = 40;
+  double H = 1.0, hb = 0.5, r = 1e-3, beta = 1e5, dt = 0.05;
+  granula_grid *g = mkgrid(c, 1, 1, nz, 0.025, 0.025, H);
+  periodic(c, g, 0);
+  periodic(c, g, 1);
+  GR_OK(c, granula_grid_set_bc(g, 5, GRANULA_BC_PRESSURE, NULL));
+  double *por = malloc(sizeof(double) * nz), *bet = malloc(sizeof(double) * nz);
+  for (int k = 0; k < nz; k++) {
+    por[k] = (k + 0.5) * H / nz < hb ? 0.5 : 1.0;
+    bet[k] = por[k] < 1 ? beta : 0.0;
+  }
+  GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
+  GR_OK(c, granula_grid_set(g, GRANULA_G_EXCHANGE, bet));
+  GR_OK(c, granula_grid_set_timestep(g, dt));
+  GR_OK(c, granula_grid_step(g, 1));
+  for (int s = 0; s < 10; s++) {
+    for (int k = 0; k < nz; k++)
+      if (por[k] < 1) por[k] -= r * dt;
+    GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
+    GR_OK(c, granula_grid_step(g, 1));
+  }
+  double *p = field(g, GRANULA_G_PRESSURE, 1), n = por[0], pmax = beta * r * hb * hb / (2 * n * n), err = 0;
+  for (int k = 0; k < nz; k++) {
+    double z = (k + 0.5) * H / nz, ex = z < hb ? beta * r * (hb * hb - z * z) / (2 * n * n) : 0.0;
+    err = fmax(err, fabs(p[k] - ex));
+  }
+  fprintf(stderr, "grid: compacting bed excess pore pressure %.4f Pa at the bottom (analytic %.4f), max error %.2e of it\n",
+          p[0], pmax, err / pmax);
+  ck_assert_msg(err < 1e-2 * pmax, "err %g of %g", err, pmax);
+  free(p);
+  free(por);
+  free(bet);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
 /* ------------------------------------------------------------ bookkeeping */
 
 /* Periodic in x and y, slip walls in z: the total momentum changes only by
@@ -812,6 +861,7 @@ Suite *granula_suite_grid(void) {
   tcase_add_test(t, porosity_step);
   tcase_add_test(t, moving_porosity);
   tcase_add_test(t, permeameter);
+  tcase_add_test(t, compacting_bed_pore_pressure);
   tcase_add_test(t, lid_driven_cavity);
   tcase_add_test(t, momentum_bookkeeping);
   tcase_add_test(t, threads_bitwise);
