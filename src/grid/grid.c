@@ -672,6 +672,10 @@ int granula_grid_step(granula_grid *g, int64_t nsteps) {
       return granula__error(g->ctx, GRANULA_E_UNSTABLE,
                             "granula_grid_step: Courant number %g exceeds the limit %g at step %lld (reduce dt)", c, g->cmax,
                             (long long)g->step);
+    /* diagnostics of the last good step survive a rolled-back one */
+    int sv_pit = g->last_piters, sv_mit = g->last_miters;
+    double sv_pres = g->last_pres, sv_div = g->last_div, sv_flux[6];
+    memcpy(sv_flux, g->bflux, sizeof sv_flux);
     st = granula__piso_step(g);
     if (st == GRANULA_OK) {
       c = courant(g, g->dt);
@@ -683,6 +687,11 @@ int granula_grid_step(granula_grid *g, int64_t nsteps) {
     }
     if (st != GRANULA_OK) {
       rollback(g);
+      g->last_piters = sv_pit;
+      g->last_miters = sv_mit;
+      g->last_pres = sv_pres;
+      g->last_div = sv_div;
+      memcpy(g->bflux, sv_flux, sizeof sv_flux);
       return st;
     }
     memcpy(g->poro, g->por, g->ntot * sizeof(double));
