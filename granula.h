@@ -410,9 +410,9 @@ GRANULA_API int granula_grid_get_param(const granula_grid *g, int key, double *v
  * or a runaway velocity returns GRANULA_E_UNSTABLE, a pressure solve that
  * misses its tolerance GRANULA_E_CONVERGENCE; either way the fields are
  * rolled back to the last completed step, which stays readable.
- * Convection and viscosity are implicit; with 2 correctors keep the viscous
- * number nu dt / h^2 below ~100 on strongly anisotropic cells (or raise
- * GRANULA_GP_PISO_CORRECTORS), see docs/theory-fluid.md. */
+ * Convection and viscosity are implicit; on strongly anisotropic cells
+ * (aspect ratio >> 1) keep the viscous number nu dt / h_min^2 below ~80,
+ * see docs/theory-fluid.md. */
 GRANULA_API int granula_grid_step(granula_grid *g, int64_t nsteps);
 /* Copy a whole field out / in (ncells * components doubles, x fastest).
  * set validates every value (porosity in (0, 1], beta >= 0, all finite)
