@@ -14,20 +14,43 @@ typedef struct {
   granula_grid *g;
 } piso_job;
 
+typedef struct {
+  granula_grid *g;
+  int d;
+} face_job;
+
+/* rows (j, k) of all real faces of component d: j in 1..n1(+1), k in 1..n2(+1) */
+static int64_t face_rows(const granula_grid *g, int d, int64_t *cnt1) {
+  *cnt1 = g->n[1] + (d == 1);
+  return *cnt1 * (g->n[2] + (d == 2));
+}
+
+static void phi_rows(void *arg, int64_t rb, int64_t re, int w) {
+  (void)w;
+  face_job *J = arg;
+  granula_grid *g = J->g;
+  int d = J->d;
+  int64_t cnt1, sd = g->s[d];
+  face_rows(g, d, &cnt1);
+  const double *u = g->u[d], *por = g->por;
+  double *ph = g->phi[d];
+  for (int64_t r = rb; r < re; r++) {
+    int64_t j = 1 + r % cnt1, k = 1 + r / cnt1;
+    int64_t base = grid_idx(g, 0, j, k);
+    for (int64_t i = 1; i <= g->n[0] + (d == 0); i++) {
+      int64_t c = base + i;
+      ph[c] = 0.5 * (por[c] + por[c - sd]) * u[c];
+    }
+  }
+}
+
 /* flux n_f u of the last step, the convecting field of this step */
 static void make_phi(granula_grid *g) {
-  const int64_t *n = g->n;
   for (int d = 0; d < 3; d++) {
-    const double *u = g->u[d], *por = g->por;
-    double *ph = g->phi[d];
-    int64_t sd = g->s[d];
-    for (int64_t k = 1; k <= n[2] + (d == 2); k++)
-      for (int64_t j = 1; j <= n[1] + (d == 1); j++)
-        for (int64_t i = 1; i <= n[0] + (d == 0); i++) {
-          int64_t c = grid_idx(g, i, j, k);
-          ph[c] = 0.5 * (por[c] + por[c - sd]) * u[c];
-        }
-    granula__grid_fill_face(g, d, ph, 0);
+    face_job J = {g, d};
+    int64_t cnt1, nr = face_rows(g, d, &cnt1);
+    granula__parallel_for(g->ctx, nr, grid_grain(g->n[0]), phi_rows, &J);
+    granula__grid_fill_face(g, d, g->phi[d], 0);
   }
 }
 
@@ -71,6 +94,32 @@ static void rhs_rows(void *arg, int64_t rb, int64_t re, int w) {
   }
 }
 
+typedef struct {
+  granula_grid *g;
+  int d;
+  int64_t lo[3], hi[3], cnt1;
+} corr_job;
+
+static void correct_rows(void *arg, int64_t rb, int64_t re, int w) {
+  (void)w;
+  corr_job *J = arg;
+  granula_grid *g = J->g;
+  int d = J->d;
+  int64_t sd = g->s[d];
+  double ih = 1.0 / g->h[d];
+  const double *p = g->p, *por = g->por, *hb = g->hb[d], *ap = g->ap[d];
+  double *u = g->u[d];
+  for (int64_t r = rb; r < re; r++) {
+    int64_t j = J->lo[1] + r % J->cnt1, k = J->lo[2] + r / J->cnt1;
+    int64_t base = grid_idx(g, 0, j, k);
+    for (int64_t i = J->lo[0]; i <= J->hi[0]; i++) {
+      int64_t c = base + i;
+      double nf = 0.5 * (por[c] + por[c - sd]);
+      u[c] = hb[c] - nf / ap[c] * (p[c] - p[c - sd]) * ih;
+    }
+  }
+}
+
 /* u = HbyA - (n_f / a_P) grad p on unknown and Dirichlet faces */
 static void correct(granula_grid *g) {
   const int64_t *n = g->n, *s = g->s;
@@ -80,15 +129,10 @@ static void correct(granula_grid *g) {
     const double *hb = g->hb[d], *ap = g->ap[d];
     int64_t sd = s[d];
     double ih = 1.0 / g->h[d];
-    int64_t lo[3], hi[3];
-    if (granula__grid_face_unknown_range(g, d, lo, hi)) {
-      for (int64_t k = lo[2]; k <= hi[2]; k++)
-        for (int64_t j = lo[1]; j <= hi[1]; j++)
-          for (int64_t i = lo[0]; i <= hi[0]; i++) {
-            int64_t c = grid_idx(g, i, j, k);
-            double nf = 0.5 * (por[c] + por[c - sd]);
-            u[c] = hb[c] - nf / ap[c] * (p[c] - p[c - sd]) * ih;
-          }
+    corr_job J = {.g = g, .d = d};
+    if (granula__grid_face_unknown_range(g, d, J.lo, J.hi)) {
+      J.cnt1 = J.hi[1] - J.lo[1] + 1;
+      granula__parallel_for(g->ctx, J.cnt1 * (J.hi[2] - J.lo[2] + 1), grid_grain(g->n[0]), correct_rows, &J);
     }
     if (!g->periodic[d]) {
       int e1 = (d + 1) % 3, e2 = (d + 2) % 3;
@@ -111,24 +155,39 @@ static void correct(granula_grid *g) {
   }
 }
 
+static void div_rows(void *arg, int64_t rb, int64_t re, int w) {
+  (void)w;
+  piso_job *J = arg;
+  granula_grid *g = J->g;
+  const int64_t *n = g->n, *s = g->s;
+  const double *por = g->por, *poro = g->poro;
+  for (int64_t r = rb; r < re; r++) {
+    int64_t j = 1 + r % n[1], k = 1 + r / n[1];
+    double m = 0.0;
+    for (int64_t i = 1; i <= n[0]; i++) {
+      int64_t c = grid_idx(g, i, j, k);
+      double div = (por[c] - poro[c]) / g->dt;
+      for (int d = 0; d < 3; d++) {
+        int64_t sd = s[d];
+        double nlo = 0.5 * (por[c] + por[c - sd]), nhi = 0.5 * (por[c] + por[c + sd]);
+        div += (nhi * g->u[d][c + sd] - nlo * g->u[d][c]) / g->h[d];
+      }
+      double a = fabs(div) * g->dt;
+      if (!(a <= m)) m = a; /* NaN propagates */
+    }
+    g->rowbuf[r] = m;
+  }
+}
+
 /* max |div(n u) + dn/dt| dt, boundary mass fluxes, finiteness */
 void granula__grid_divergence(granula_grid *g, double *maxdiv) {
   const int64_t *n = g->n, *s = g->s;
-  const double *por = g->por, *poro = g->poro;
+  const double *por = g->por;
+  piso_job J = {g};
+  granula__parallel_for(g->ctx, g->nrows, grid_grain(n[0]), div_rows, &J);
   double m = 0.0;
-  for (int64_t k = 1; k <= n[2]; k++)
-    for (int64_t j = 1; j <= n[1]; j++)
-      for (int64_t i = 1; i <= n[0]; i++) {
-        int64_t c = grid_idx(g, i, j, k);
-        double div = (por[c] - poro[c]) / g->dt;
-        for (int d = 0; d < 3; d++) {
-          int64_t sd = s[d];
-          double nlo = 0.5 * (por[c] + por[c - sd]), nhi = 0.5 * (por[c] + por[c + sd]);
-          div += (nhi * g->u[d][c + sd] - nlo * g->u[d][c]) / g->h[d];
-        }
-        double a = fabs(div) * g->dt;
-        if (!(a <= m)) m = a;
-      }
+  for (int64_t r = 0; r < g->nrows; r++)
+    if (!(g->rowbuf[r] <= m)) m = g->rowbuf[r];
   *maxdiv = m;
   double V = g->h[0] * g->h[1] * g->h[2];
   for (int d = 0; d < 3; d++) {
