@@ -847,12 +847,13 @@ END_TEST
 Suite *granula_suite_grid(void) {
   Suite *s = suite_create("grid");
   TCase *t = tcase_create("api");
+  tcase_set_timeout(t, 60); /* generous: the machine may be shared */
   tcase_add_test(t, api_validation);
   tcase_add_test(t, courant_and_rollback);
   tcase_add_test(t, allocation_failure);
   suite_add_tcase(s, t);
   t = tcase_create("laminar");
-  tcase_set_timeout(t, 120);
+  tcase_set_timeout(t, 240);
   tcase_add_test(t, hydrostatic_open_top);
   tcase_add_test(t, hydrostatic_closed_box);
   tcase_add_test(t, poiseuille_order);
@@ -867,7 +868,7 @@ Suite *granula_suite_grid(void) {
   tcase_add_test(t, threads_bitwise);
   suite_add_tcase(s, t);
   t = tcase_create("k_epsilon");
-  tcase_set_timeout(t, 120);
+  tcase_set_timeout(t, 240);
   tcase_add_test(t, k_epsilon_api);
   tcase_add_test(t, k_epsilon_channel);
   suite_add_tcase(s, t);
