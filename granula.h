@@ -364,14 +364,14 @@ typedef struct granula_grid granula_grid;
 #define GRANULA_GM_MOMENTUM 7         /* (3) sum over faces of rho n u_d V_face, kg m/s */
 #define GRANULA_GM_MASS 8             /* (1) sum of rho n V, kg */
 #define GRANULA_GM_PRESSURE_RESIDUAL 9 /* (1) final |r|_2 / |b|_2 of the last pressure solve */
-#define GRANULA_GM_MOMENTUM_ITERS 10  /* (1) momentum-predictor sweeps of the last step */
+#define GRANULA_GM_MOMENTUM_ITERS 10  /* (1) momentum-predictor sweeps of the last step (max over components) */
 
 /* Solver parameters (granula_grid_set_param / get_param). */
 #define GRANULA_GP_PISO_CORRECTORS 1  /* pressure correctors per step, 2..20 (default 2) */
 #define GRANULA_GP_PRESSURE_RTOL 2    /* stop when |r|_2 <= rtol max(|b|_2, |r_0|_2) (or at the round-off */
                                       /* floor 1e-13 of the flux sizes), in [1e-14, 1e-2] (default 1e-9) */
 #define GRANULA_GP_PRESSURE_MAXITER 3 /* MG-PCG iterations per solve, 1..10000 (default 200) */
-#define GRANULA_GP_MOMENTUM_RTOL 4    /* predictor sweeps stop at |r| <= rtol |r0|, (default 1e-8) */
+#define GRANULA_GP_MOMENTUM_RTOL 4    /* predictor sweeps stop at |r| <= rtol |r0|, [1e-14, 0.1] (default 1e-8) */
 #define GRANULA_GP_MOMENTUM_MAXITER 5 /* max red-black Gauss-Seidel sweeps (default 100) */
 #define GRANULA_GP_COURANT_MAX 6      /* step refused above this Courant number, (0, 10] (default 1) */
 #define GRANULA_GP_CONVECTION 7       /* GRANULA_CONV_UPWIND or GRANULA_CONV_VAN_LEER (default) */
