@@ -8,7 +8,7 @@
  * time is the best of 3 repetitions of `nsteps` steps after a warm-up (the
  * machine is shared; best-of-n filters interference); both the wall clock
  * and the process CPU time (summed over threads) are reported.
- * Usage: bench_grid [max_cells]   (default 1.1e6) */
+ * Usage: bench_grid [max_cells]   (default 1.2e6) */
 #include "granula.h"
 
 #include <math.h>
@@ -111,8 +111,8 @@ static void run(int64_t nx, int64_t ny, int64_t nz, int threads, int nsteps) {
 }
 
 int main(int argc, char **argv) {
-  double maxc = argc > 1 ? atof(argv[1]) : 1.1e6;
-  int64_t sizes[][3] = {{5, 5, 200}, {24, 24, 16}, {48, 48, 48}, {96, 96, 96}};
+  double maxc = argc > 1 ? atof(argv[1]) : 1.2e6;
+  int64_t sizes[][3] = {{5, 5, 200}, {24, 24, 16}, {48, 48, 48}, {128, 96, 96}};
   printf("granula fluid grid bench (PISO, 2 correctors, MG-PCG rtol 1e-9; best of 3)\n");
   for (int i = 0; i < 4; i++) {
     int64_t m = sizes[i][0] * sizes[i][1] * sizes[i][2];
