@@ -156,6 +156,39 @@ START_TEST(api_validation) {
 }
 END_TEST
 
+/* Velocity set/get: faces take the mean of their two cells, cells the mean
+ * of their two faces, so a field linear in each direction comes back exactly
+ * in cells away from the boundary; wall faces keep their boundary value
+ * (here: the normal velocity on the no-slip y walls stays zero). */
+START_TEST(velocity_set_get) {
+  granula_ctx *c = gr_ctx();
+  granula_grid *g = mkgrid(c, 5, 6, 7, 1.0, 1.2, 1.4);
+  for (int f = 0; f < 6; f++)
+    if (f != 2 && f != 3) GR_OK(c, granula_grid_set_bc(g, f, GRANULA_BC_OUTFLOW, NULL));
+  double u[3 * 210], v[3 * 210];
+  for (int q = 0; q < 210; q++) {
+    double x = q % 5, y = (q / 5) % 6, z = q / 30;
+    u[3 * q] = 1 + 0.5 * x - 0.25 * y + 0.1 * z;
+    u[3 * q + 1] = -2 + 0.3 * x + 0.7 * y;
+    u[3 * q + 2] = 0.2 * z - 0.1 * x;
+  }
+  GR_OK(c, granula_grid_set(g, GRANULA_G_VELOCITY, u));
+  GR_OK(c, granula_grid_get(g, GRANULA_G_VELOCITY, v));
+  double err = 0;
+  for (int q = 0; q < 210; q++) {
+    int i = q % 5, j = (q / 5) % 6, k = q / 30;
+    if (i == 0 || i == 4 || j == 0 || j == 5 || k == 0 || k == 6) continue;
+    for (int d = 0; d < 3; d++) err = fmax(err, fabs(v[3 * q + d] - u[3 * q + d]));
+  }
+  ck_assert_msg(err < 1e-14, "err %g", err);
+  /* bottom row j = 0: the wall face carries v = 0, so the cell value is half the upper face */
+  double vup = 0.5 * (u[3 * 0 + 1] + u[3 * 5 + 1]);
+  ck_assert(fabs(v[1] - 0.5 * vup) < 1e-14);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
 /* Courant number above the limit: refused, nothing changes.  A blow-up
  * inside a step: GRANULA_E_UNSTABLE and the last good state is kept. */
 START_TEST(courant_and_rollback) {
@@ -850,6 +883,7 @@ Suite *granula_suite_grid(void) {
   tcase_set_timeout(t, 60); /* generous: the machine may be shared */
   tcase_add_test(t, api_validation);
   tcase_add_test(t, courant_and_rollback);
+  tcase_add_test(t, velocity_set_get);
   tcase_add_test(t, allocation_failure);
   suite_add_tcase(s, t);
   t = tcase_create("laminar");
