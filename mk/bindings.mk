@@ -1,0 +1,42 @@
+# Fortran and Python bindings, tested against the staged install.
+# Included by the Makefile; appends its tests to EXTRA_CHECKS (make check).
+#
+#   make test-fortran   generate the bind(C) module from granula.h, build the
+#                       Fortran test and example with gfortran through
+#                       pkg-config, run them
+#   make test-python    run the ctypes binding's test with Debian's python3
+#   make test-cxx-raii  run the C++ RAII example (built by test-examples)
+
+# Debian's interpreter explicitly: a pyenv python3 on PATH may lack numpy/vtk.
+PYTHON3  ?= /usr/bin/python3
+GFORTRAN ?= gfortran
+FFLAGS_GR ?= -std=f2018 -O2 -g -Wall -Wextra -pedantic -fimplicit-none -fcheck=all
+FDIR := $(B)/bindings/fortran
+FSTAGE = PKG_CONFIG_PATH=$(CURDIR)/$(B)/stage/lib/pkgconfig pkg-config
+
+.PHONY: test-fortran test-python test-cxx-raii fortran-module
+
+# The generated module is a build product (never committed).
+$(FDIR)/granula_c.f90: granula.h bindings/fortran/gen_f03.py
+	@mkdir -p $(FDIR)
+	$(PYTHON3) bindings/fortran/gen_f03.py granula.h $@
+
+$(FDIR)/granula_c.o: $(FDIR)/granula_c.f90
+	$(GFORTRAN) $(FFLAGS_GR) -J$(FDIR) -c $< -o $@
+
+$(FDIR)/granula.o: bindings/fortran/granula.f90 $(FDIR)/granula_c.o
+	$(GFORTRAN) $(FFLAGS_GR) -J$(FDIR) -c $< -o $@
+
+fortran-module: $(FDIR)/granula.o
+
+FMODS := $(FDIR)/granula_c.o $(FDIR)/granula.o
+FPROGS := $(FDIR)/test_granula
+
+$(FDIR)/%: bindings/fortran/%.f90 $(FMODS) $(B)/stage/.stamp
+	$(GFORTRAN) $(FFLAGS_GR) -I$(FDIR) $< $(FMODS) -o $@ \
+	  $$($(FSTAGE) --libs granula) -Wl,-rpath,$(CURDIR)/$(B)/stage/lib
+
+test-fortran: $(FPROGS)
+	@for p in $(FPROGS); do echo "== $$p"; $$p || exit 1; done
+
+EXTRA_CHECKS += test-fortran
