@@ -221,6 +221,10 @@ typedef struct granula_particles granula_particles;
 #define GRANULA_M_COORDINATION 10          /* (1) mean contacts per non-fixed particle */
 #define GRANULA_M_LOST 11                  /* (1) particles removed for leaving the box */
 #define GRANULA_M_EXTERNAL_WORK 12         /* (1) cumulative work of external, drag and wall-motion forces */
+#define GRANULA_M_REBUILDS 13              /* (1) neighbour-list rebuilds so far */
+#define GRANULA_M_TIMING 14                /* (3) wall-clock seconds so far in neighbour search, contact
+                                              kernels, integration (incl. gather) */
+#define GRANULA_M_NEIGHBOR_PAIRS 15        /* (1) pairs in the Verlet list (within the skin) */
 
 /* Create an empty particle system in ctx.  Defaults: dt = 0 (must be set),
  * gravity 0, no box (unbounded, non-periodic), linear contact law. */
@@ -237,6 +241,11 @@ GRANULA_API int granula_particles_set_gravity(granula_particles *ps, const doubl
  * box is removed (counted in GRANULA_M_LOST and logged at WARN). */
 GRANULA_API int granula_particles_set_box(granula_particles *ps, const double lo[3], const double hi[3],
                                           const int periodic[3]);
+
+/* Neighbour-list skin, m (>= 0; 0 = automatic, 0.1 x the largest diameter,
+ * the default).  Pairs closer than R_i + R_j + skin are listed; the list is
+ * rebuilt when a particle (plus the fastest wall) has moved skin/2. */
+GRANULA_API int granula_particles_set_skin(granula_particles *ps, double skin);
 
 /* Add a material with default values; its index is written to *mat. */
 GRANULA_API int granula_particles_add_material(granula_particles *ps, int *mat);

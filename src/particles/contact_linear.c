@@ -1,0 +1,310 @@
+/* The linear contact law of the Zhao thesis (Eqs. 3.3-3.4), optionally with
+ * viscous damping and Jiang rolling resistance, as four specialised kernels
+ * chosen at commit (rolling on/off x damping on/off): no per-contact flag
+ * tests.
+ *
+ *   n      = (x_i - x_j)/|x_i - x_j|,   delta = R_i + R_j - |x_i - x_j|
+ *   F_n    = K_n delta n                                     (Eq. 3.3)
+ *            - c_n v_n n,   c_n = 2 zeta_n sqrt(m_eff K_n)   (viscous damping;
+ *              e = exp(-pi zeta / sqrt(1 - zeta^2)))
+ *   v_c    = v_i - v_j - (R_i w_i + R_j w_j) x n,  v_t = v_c - (v_c.n) n
+ *   F_s    = F_s (rotated into the tangent plane, magnitude kept) - K_s v_t dt
+ *                                                            (Eq. 3.4)
+ *   F_t    = F_s - c_t v_t,  c_t = 2 zeta_t sqrt(m_eff K_s),
+ *   |F_t| <= mu K_n delta (Coulomb; when sliding F_t is scaled to the cap and
+ *            the spring set to F_t + c_t v_t)
+ *   torques: T_i = -R_i n x F_t + M_r,  T_j = -R_j n x F_t - M_r.
+ * Forces on i are summed in registers; the reaction on j is stored in the
+ * pair slot and gathered later in a fixed order. */
+#include "particles_internal.h"
+#include "rolling_jiang.h"
+
+#include <math.h>
+
+#if defined(__GNUC__)
+#define GR_INLINE static inline __attribute__((always_inline))
+#else
+#define GR_INLINE static inline
+#endif
+
+GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, gr_worker *wk, const int ROLL,
+                            const int DAMP) {
+  const int c = ps->cur, nx_ = c ^ 1;
+  const double *restrict x = ps->x[nx_];
+  const double *restrict v = ps->v[nx_];
+  const double *restrict w = ps->w[nx_];
+  const double *restrict minv = ps->inv_mass;
+  const int *restrict mat = ps->matid;
+  const int32_t *restrict pj = ps->pj;
+  const int64_t *restrict pf = ps->pfirst;
+  const unsigned char *restrict tin = ps->touch[c];
+  unsigned char *restrict tout = ps->touch[nx_];
+  const double *restrict hsin = ps->hs[c];
+  double *restrict hsout = ps->hs[nx_];
+  const double *restrict hrin = ROLL ? ps->hr[c] : NULL;
+  double *restrict hrout = ROLL ? ps->hr[nx_] : NULL;
+  double *restrict re = ps->react[nx_];
+  double *restrict fown = ps->fown, *restrict town = ps->town, *restrict dstep = ps->dstep, *restrict wstep = ps->wstep;
+  const int64_t *restrict wf = ps->wfirst;
+  const int32_t *restrict wj = ps->wj;
+  const unsigned char *restrict wtin = ps->wtouch[c];
+  unsigned char *restrict wtout = ps->wtouch[nx_];
+  const double *restrict whsin = ps->whs[c];
+  double *restrict whsout = ps->whs[nx_];
+  const double *restrict whrin = ps->whr[c];
+  double *restrict whrout = ps->whr[nx_];
+  double *restrict wre = ps->wreact[nx_];
+  const gr_wall *restrict walls = ps->wall;
+  const gr_pair *restrict pt = ps->pair;
+  const int nm = ps->nmat_table;
+  const double dt = ps->kdt;
+
+  for (int64_t i = begin; i < end; i++) {
+    const double xi = x[4 * i], yi = x[4 * i + 1], zi = x[4 * i + 2], ri = x[4 * i + 3];
+    const double vix = v[3 * i], viy = v[3 * i + 1], viz = v[3 * i + 2];
+    const double wix = w[3 * i], wiy = w[3 * i + 1], wiz = w[3 * i + 2];
+    const double mi = minv[i];
+    const gr_pair *restrict row = pt + (int64_t)mat[i] * nm;
+    double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0, diss = 0, wwork = 0;
+
+    for (int64_t k = pf[i]; k < pf[i + 1]; k++) {
+      const int64_t j = pj[k];
+      const double dx = xi - x[4 * j], dy = yi - x[4 * j + 1], dz = zi - x[4 * j + 2];
+      const double rj = x[4 * j + 3];
+      const double rsum = ri + rj;
+      const double r2 = dx * dx + dy * dy + dz * dz;
+      if (r2 >= rsum * rsum) {
+        tout[k] = 0;
+        continue;
+      }
+      const gr_pair *restrict p = row + mat[j];
+      const double r = sqrt(r2);
+      const double rinv = 1.0 / r;
+      const double nx = dx * rinv, ny = dy * rinv, nz = dz * rinv;
+      const double delta = rsum - r;
+      if (delta > 0.5 * fmin(ri, rj) && wk->bad_slot < 0) {
+        wk->bad_slot = i;
+        wk->bad_other = j;
+        wk->bad_kind = 1;
+        wk->bad_value = delta;
+      }
+      /* relative velocity at the contact point */
+      const double vrx = vix - v[3 * j], vry = viy - v[3 * j + 1], vrz = viz - v[3 * j + 2];
+      const double wjx = w[3 * j], wjy = w[3 * j + 1], wjz = w[3 * j + 2];
+      const double ax = ri * wix + rj * wjx, ay = ri * wiy + rj * wjy, az = ri * wiz + rj * wjz;
+      const double vn = vrx * nx + vry * ny + vrz * nz;
+      const double vtx = vrx - (ay * nz - az * ny) - vn * nx;
+      const double vty = vry - (az * nx - ax * nz) - vn * ny;
+      const double vtz = vrz - (ax * ny - ay * nx) - vn * nz;
+      /* Eq. 3.3: linear normal spring (+ viscous damping) */
+      const double fne = p->kn * delta;
+      double fn = fne, sm = 0;
+      if (DAMP) {
+        sm = sqrt(1.0 / (mi + minv[j]));
+        const double cn = p->cn * sm;
+        fn -= cn * vn;
+        diss += cn * vn * vn * dt;
+      }
+      /* Eq. 3.4: incremental tangential spring, history rotated into the tangent plane */
+      double sx = 0, sy = 0, sz = 0;
+      if (tin[k]) {
+        sx = hsin[3 * k];
+        sy = hsin[3 * k + 1];
+        sz = hsin[3 * k + 2];
+        gr_rotate_history(&sx, &sy, &sz, nx, ny, nz);
+      }
+      const double ks = p->ks;
+      const double s0x = sx, s0y = sy, s0z = sz;
+      sx -= ks * vtx * dt;
+      sy -= ks * vty * dt;
+      sz -= ks * vtz * dt;
+      double ftx = sx, fty = sy, ftz = sz, ct = 0;
+      if (DAMP) {
+        ct = p->ct * sm;
+        ftx -= ct * vtx;
+        fty -= ct * vty;
+        ftz -= ct * vtz;
+        diss += ct * (vtx * vtx + vty * vty + vtz * vtz) * dt;
+      }
+      /* Coulomb cap */
+      const double cap = p->mu * fne;
+      const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
+      if (ft2 > cap * cap) {
+        /* sliding: energy of the slip = -(work of the mean spring force on the
+         * tangential displacement u = v_t dt) - (change of spring energy);
+         * zero to round-off while sticking, mu |F_n| |slip| when sliding */
+        const double sc = cap / sqrt(ft2);
+        ftx *= sc;
+        fty *= sc;
+        ftz *= sc;
+        sx = ftx + ct * vtx;
+        sy = fty + ct * vty;
+        sz = ftz + ct * vtz;
+        diss += -0.5 * dt * ((s0x + sx) * vtx + (s0y + sy) * vty + (s0z + sz) * vtz) -
+                ((sx * sx + sy * sy + sz * sz) - (s0x * s0x + s0y * s0y + s0z * s0z)) / (2.0 * ks);
+      }
+      hsout[3 * k] = sx;
+      hsout[3 * k + 1] = sy;
+      hsout[3 * k + 2] = sz;
+      tout[k] = 1;
+      /* n x F_t */
+      const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
+      const double Fx = fn * nx + ftx, Fy = fn * ny + fty, Fz = fn * nz + ftz;
+      double tix = -ri * cx, tiy = -ri * cy, tiz = -ri * cz;
+      double tjx = -rj * cx, tjy = -rj * cy, tjz = -rj * cz;
+      if (ROLL) {
+        double mx = 0, my = 0, mz = 0;
+        if (tin[k]) {
+          mx = hrin[3 * k];
+          my = hrin[3 * k + 1];
+          mz = hrin[3 * k + 2];
+          gr_rotate_history(&mx, &my, &mz, nx, ny, nz);
+        }
+        const double rbar = 0.5 * rsum;
+        diss += gr_rolling_jiang(&mx, &my, &mz, wix - wjx, wiy - wjy, wiz - wjz, nx, ny, nz, dt, p->beta_ks * rbar * rbar,
+                                 p->eta * rbar * fne);
+        hrout[3 * k] = mx;
+        hrout[3 * k + 1] = my;
+        hrout[3 * k + 2] = mz;
+        tix += mx;
+        tiy += my;
+        tiz += mz;
+        tjx -= mx;
+        tjy -= my;
+        tjz -= mz;
+      }
+      fx += Fx;
+      fy += Fy;
+      fz += Fz;
+      tx += tix;
+      ty += tiy;
+      tz += tiz;
+      double *restrict o = re + 6 * k;
+      o[0] = -Fx;
+      o[1] = -Fy;
+      o[2] = -Fz;
+      o[3] = tjx;
+      o[4] = tjy;
+      o[5] = tjz;
+    }
+
+    /* walls: same laws, partner of infinite mass and radius */
+    for (int64_t k = wf[i]; k < wf[i + 1]; k++) {
+      const gr_wall *restrict wl = walls + wj[k];
+      const double nx = wl->n[0], ny = wl->n[1], nz = wl->n[2];
+      const double d = (xi - wl->pcur[0]) * nx + (yi - wl->pcur[1]) * ny + (zi - wl->pcur[2]) * nz;
+      if (d >= ri) {
+        wtout[k] = 0;
+        continue;
+      }
+      const gr_pair *restrict p = row + wl->mat;
+      const double delta = ri - d;
+      if (delta > 0.5 * ri && wk->bad_slot < 0) {
+        wk->bad_slot = i;
+        wk->bad_other = -1 - (int64_t)wj[k];
+        wk->bad_kind = 1;
+        wk->bad_value = delta;
+      }
+      const double vrx = vix - wl->v[0], vry = viy - wl->v[1], vrz = viz - wl->v[2];
+      const double ax = ri * wix, ay = ri * wiy, az = ri * wiz;
+      const double vn = vrx * nx + vry * ny + vrz * nz;
+      const double vtx = vrx - (ay * nz - az * ny) - vn * nx;
+      const double vty = vry - (az * nx - ax * nz) - vn * ny;
+      const double vtz = vrz - (ax * ny - ay * nx) - vn * nz;
+      const double fne = p->kn * delta;
+      double fn = fne, sm = 0;
+      if (DAMP) {
+        sm = mi > 0 ? sqrt(1.0 / mi) : 0.0;
+        const double cn = p->cn * sm;
+        fn -= cn * vn;
+        diss += cn * vn * vn * dt;
+      }
+      double sx = 0, sy = 0, sz = 0;
+      if (wtin[k]) {
+        sx = whsin[3 * k];
+        sy = whsin[3 * k + 1];
+        sz = whsin[3 * k + 2];
+        gr_rotate_history(&sx, &sy, &sz, nx, ny, nz);
+      }
+      const double ks = p->ks;
+      const double s0x = sx, s0y = sy, s0z = sz;
+      sx -= ks * vtx * dt;
+      sy -= ks * vty * dt;
+      sz -= ks * vtz * dt;
+      double ftx = sx, fty = sy, ftz = sz, ct = 0;
+      if (DAMP) {
+        ct = p->ct * sm;
+        ftx -= ct * vtx;
+        fty -= ct * vty;
+        ftz -= ct * vtz;
+        diss += ct * (vtx * vtx + vty * vty + vtz * vtz) * dt;
+      }
+      const double cap = p->mu * fne;
+      const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
+      if (ft2 > cap * cap) {
+        /* sliding: energy of the slip = -(work of the mean spring force on the
+         * tangential displacement u = v_t dt) - (change of spring energy);
+         * zero to round-off while sticking, mu |F_n| |slip| when sliding */
+        const double sc = cap / sqrt(ft2);
+        ftx *= sc;
+        fty *= sc;
+        ftz *= sc;
+        sx = ftx + ct * vtx;
+        sy = fty + ct * vty;
+        sz = ftz + ct * vtz;
+        diss += -0.5 * dt * ((s0x + sx) * vtx + (s0y + sy) * vty + (s0z + sz) * vtz) -
+                ((sx * sx + sy * sy + sz * sz) - (s0x * s0x + s0y * s0y + s0z * s0z)) / (2.0 * ks);
+      }
+      whsout[3 * k] = sx;
+      whsout[3 * k + 1] = sy;
+      whsout[3 * k + 2] = sz;
+      wtout[k] = 1;
+      const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
+      const double Fx = fn * nx + ftx, Fy = fn * ny + fty, Fz = fn * nz + ftz;
+      tx -= ri * cx;
+      ty -= ri * cy;
+      tz -= ri * cz;
+      if (ROLL) {
+        double mx = 0, my = 0, mz = 0;
+        if (wtin[k]) {
+          mx = whrin[3 * k];
+          my = whrin[3 * k + 1];
+          mz = whrin[3 * k + 2];
+          gr_rotate_history(&mx, &my, &mz, nx, ny, nz);
+        }
+        diss += gr_rolling_jiang(&mx, &my, &mz, wix, wiy, wiz, nx, ny, nz, dt, p->beta_ks * ri * ri, p->eta * ri * fne);
+        whrout[3 * k] = mx;
+        whrout[3 * k + 1] = my;
+        whrout[3 * k + 2] = mz;
+        tx += mx;
+        ty += my;
+        tz += mz;
+      }
+      fx += Fx;
+      fy += Fy;
+      fz += Fz;
+      wwork += (Fx * wl->v[0] + Fy * wl->v[1] + Fz * wl->v[2]) * dt;
+      wre[3 * k] = -Fx;
+      wre[3 * k + 1] = -Fy;
+      wre[3 * k + 2] = -Fz;
+    }
+    fown[3 * i] = fx;
+    fown[3 * i + 1] = fy;
+    fown[3 * i + 2] = fz;
+    town[3 * i] = tx;
+    town[3 * i + 1] = ty;
+    town[3 * i + 2] = tz;
+    dstep[i] = diss;
+    wstep[i] = wwork;
+  }
+}
+
+static void k_plain(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) { linear_range(ps, b, e, w, 0, 0); }
+static void k_roll(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) { linear_range(ps, b, e, w, 1, 0); }
+static void k_damp(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) { linear_range(ps, b, e, w, 0, 1); }
+static void k_roll_damp(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) { linear_range(ps, b, e, w, 1, 1); }
+
+gr_pair_kernel granula__linear_kernel(int rolling, int damping) {
+  if (rolling) return damping ? k_roll_damp : k_roll;
+  return damping ? k_damp : k_plain;
+}

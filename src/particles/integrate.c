@@ -1,0 +1,461 @@
+/* Commit (plan) and the time loop: velocity Verlet for translation and
+ * rotation of spheres, exact integration of the linear drag, the
+ * neighbour-list trigger and the instability checks.
+ *
+ * One step, from the committed buffer c to the other buffer n = c^1:
+ *   drift:   v_n = v_c + (dt/2) F_c/m   (drag: exact exponential relaxation)
+ *            w_n = w_c + (dt/2) T_c/I,  x_n = x_c + dt v_n
+ *            (if a particle moved half the skin since the last build, the
+ *             list is rebuilt at x_c and the drift redone)
+ *   forces:  contact kernel on (x_n, v_n, w_n), histories c -> n
+ *   kick:    F_n = own + gathered reactions + m g + F_ext,
+ *            v_n += (dt/2) F_n/m, w_n += (dt/2) T_n/I
+ *   check:   runaway overlap (delta > R_min/2), non-finite state
+ *   commit:  c = n (on failure nothing is swapped: the state stays at the
+ *            last good step). */
+#include "particles_internal.h"
+
+#include <math.h>
+#include <string.h>
+
+void granula__ps_set_mass(granula_particles *ps, int64_t s);
+void granula__partition(granula_particles *ps);
+
+/* ------------------------------------------------------------------ commit */
+
+static double critical_step(const granula_particles *ps) {
+  double best = INFINITY;
+  int nm = ps->nmat_table;
+  for (int64_t s = 0; s < ps->nlocal; s++) {
+    if (ps->fixed[s]) continue;
+    int a = ps->matid[s];
+    if (ps->law == GRANULA_CONTACT_LINEAR) {
+      double kmax = 0;
+      for (int b = 0; b < nm; b++) kmax = fmax(kmax, ps->pair[a * nm + b].kn);
+      if (kmax > 0) best = fmin(best, sqrt(ps->mass[s] / kmax));
+    } else {
+      /* Rayleigh time (e.g. Thornton 2015): pi R sqrt(rho/G) / (0.1631 nu + 0.8766) */
+      const double *m = ps->mat[a].v;
+      double E = m[GRANULA_MAT_YOUNG], nu = m[GRANULA_MAT_POISSON];
+      double G = E / (2 * (1 + nu));
+      double r = ps->x[ps->cur][4 * s + 3];
+      best = fmin(best, GR_PI * r * sqrt(m[GRANULA_MAT_DENSITY] / G) / (0.1631 * nu + 0.8766));
+    }
+  }
+  return best;
+}
+
+int granula__ps_commit(granula_particles *ps, const char *fn) {
+  if (ps->nmat == 0 && ps->nlocal > 0)
+    return granula__error(ps->ctx, GRANULA_E_STATE, "%s: no material defined", fn);
+  int st = granula__extract_history(ps, fn);
+  if (st) return st;
+  st = granula__pair_tables(ps, fn);
+  if (st) return st;
+  int nm = ps->nmat_table;
+  int roll = 0, damp = 0;
+  for (int k = 0; k < nm * nm; k++) {
+    const gr_pair *p = &ps->pair[k];
+    double kr = ps->law == GRANULA_CONTACT_LINEAR ? p->beta_ks : p->beta;
+    if (kr > 0 && p->eta > 0) roll = 1;
+    if (p->zn > 0 || p->zt > 0) damp = 1;
+  }
+  ps->use_rolling = roll;
+  ps->use_damping = damp;
+  ps->kernel = ps->law == GRANULA_CONTACT_LINEAR ? granula__linear_kernel(roll, damp) : granula__hertz_kernel(roll, damp);
+  for (int64_t s = 0; s < ps->nlocal; s++) granula__ps_set_mass(ps, s);
+  double rmax = 0;
+  for (int64_t s = 0; s < ps->nlocal; s++) rmax = fmax(rmax, ps->x[ps->cur][4 * s + 3]);
+  ps->rmax = rmax;
+  ps->skin = ps->skin_user > 0 ? ps->skin_user : 0.1 * 2.0 * rmax;
+  ps->cutoff_max = 2.0 * rmax + ps->skin;
+  ps->dt_crit = critical_step(ps);
+  st = granula__periodic_check(ps, fn);
+  if (st) return st;
+  ps->committed = 1;
+  ps->forces_valid = 0;
+  return GRANULA_OK;
+}
+
+/* ------------------------------------------------------------------ passes */
+
+typedef struct {
+  granula_particles *ps;
+  int fluid;
+  int mode; /* gather: 0 = forces only into buffer cur, 1 = kick into cur^1 */
+} pass_arg;
+
+#if defined(__GNUC__)
+#define GR_INLINE static inline __attribute__((always_inline))
+#else
+#define GR_INLINE static inline
+#endif
+
+/* Half kick of velocity by dt/2 with force F (incl. gravity and F_ext),
+ * plus the exact drag relaxation toward u with coefficient c:
+ *   v <- v + (1 - e^-x)(u - v) + (dt/2) phi(x) F / m,  x = c dt / (2m),
+ *   phi(x) = (1 - e^-x)/x.
+ * Returns the work of F_ext and drag in this half kick. */
+GR_INLINE double half_kick(double *restrict vv, const double *restrict F, double h, double im, int fluid, const double *fext,
+                           double c, const double *u) {
+  if (!fluid) {
+    vv[0] += h * im * F[0];
+    vv[1] += h * im * F[1];
+    vv[2] += h * im * F[2];
+    return 0.0;
+  }
+  double xx = c * h * im;
+  double om = -expm1(-xx);
+  double phi = xx > 1e-300 ? om / xx : 1.0;
+  double v0[3] = {vv[0], vv[1], vv[2]};
+  for (int d = 0; d < 3; d++) vv[d] = v0[d] + om * (u[d] - v0[d]) + h * im * phi * F[d];
+  /* kinetic-energy change m dv.v_mid minus the share of contacts and gravity */
+  double m = im > 0 ? 1.0 / im : 0.0, work = 0.0;
+  if (im > 0)
+    for (int d = 0; d < 3; d++) {
+      double vm = 0.5 * (v0[d] + vv[d]);
+      work += (m * (vv[d] - v0[d]) - h * (F[d] - fext[d])) * vm;
+    }
+  return work;
+}
+
+GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, const int FLUID) {
+  const int c = ps->cur, n = c ^ 1;
+  const double *restrict xc = ps->x[c], *restrict vc = ps->v[c], *restrict wc = ps->w[c];
+  const double *restrict fc = ps->f[c], *restrict tc = ps->t[c];
+  double *restrict xn = ps->x[n], *restrict vn = ps->v[n], *restrict wn = ps->w[n];
+  const double *restrict im = ps->inv_mass, *restrict ii = ps->inv_inertia, *restrict xb = ps->xbuild;
+  const double *restrict wextc = ps->wext[c];
+  double *restrict wextn = ps->wext[n];
+  const double dt = ps->dt, h = 0.5 * dt;
+  double md = wk->maxdisp2;
+  for (int64_t s = b; s < e; s++) {
+    double vv[3] = {vc[3 * s], vc[3 * s + 1], vc[3 * s + 2]};
+    double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, FLUID ? ps->fext + 3 * s : NULL, FLUID ? ps->dragc[s] : 0.0,
+                            FLUID ? ps->dragu + 3 * s : NULL);
+    if (FLUID) wextn[s] = wextc[s] + work;
+    vn[3 * s] = vv[0];
+    vn[3 * s + 1] = vv[1];
+    vn[3 * s + 2] = vv[2];
+    const double iis = h * ii[s];
+    wn[3 * s] = wc[3 * s] + iis * tc[3 * s];
+    wn[3 * s + 1] = wc[3 * s + 1] + iis * tc[3 * s + 1];
+    wn[3 * s + 2] = wc[3 * s + 2] + iis * tc[3 * s + 2];
+    const double x0 = xc[4 * s] + dt * vv[0], x1 = xc[4 * s + 1] + dt * vv[1], x2 = xc[4 * s + 2] + dt * vv[2];
+    xn[4 * s] = x0;
+    xn[4 * s + 1] = x1;
+    xn[4 * s + 2] = x2;
+    xn[4 * s + 3] = xc[4 * s + 3];
+    const double d0 = x0 - xb[3 * s], d1 = x1 - xb[3 * s + 1], d2 = x2 - xb[3 * s + 2];
+    const double d2s = d0 * d0 + d1 * d1 + d2 * d2;
+    md = d2s > md ? d2s : md;
+  }
+  wk->maxdisp2 = md;
+}
+
+static void drift_fn(void *arg, int64_t b, int64_t e, int worker) {
+  pass_arg *a = arg;
+  gr_worker *wk = &a->ps->workers[worker];
+  if (a->fluid)
+    drift_range(a->ps, b, e, wk, 1);
+  else
+    drift_range(a->ps, b, e, wk, 0);
+}
+
+/* Total force and torque of each owned particle: own pairs (in registers in
+ * the kernel) + reactions gathered over the reverse list in ascending pair
+ * order + gravity + external force; then the closing half kick. */
+GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, const int FLUID, const int KICK) {
+  const int c = ps->cur, n = c ^ 1;
+  const int o = KICK ? n : c; /* buffer holding this evaluation */
+  const unsigned char *restrict touch = ps->touch[n];
+  const double *restrict re = ps->react[n];
+  const int64_t *restrict rf = ps->rfirst, *restrict rp = ps->rpair;
+  const double *restrict fown = ps->fown, *restrict town = ps->town;
+  const double *restrict mass = ps->mass, *restrict im = ps->inv_mass, *restrict ii = ps->inv_inertia;
+  double *restrict F = ps->f[o], *restrict T = ps->t[o];
+  double *restrict vn = ps->v[n], *restrict wn = ps->w[n];
+  const double *restrict xn = ps->x[n];
+  const double gx = ps->g[0], gy = ps->g[1], gz = ps->g[2];
+  const double h = 0.5 * ps->dt;
+  for (int64_t s = b; s < e; s++) {
+    double fx = fown[3 * s], fy = fown[3 * s + 1], fz = fown[3 * s + 2];
+    double tx = town[3 * s], ty = town[3 * s + 1], tz = town[3 * s + 2];
+    for (int64_t q = rf[s]; q < rf[s + 1]; q++) {
+      const int64_t k = rp[q];
+      if (!touch[k]) continue;
+      const double *restrict r = re + 6 * k;
+      fx += r[0];
+      fy += r[1];
+      fz += r[2];
+      tx += r[3];
+      ty += r[4];
+      tz += r[5];
+    }
+    const double m = mass[s];
+    fx += m * gx;
+    fy += m * gy;
+    fz += m * gz;
+    if (FLUID) {
+      fx += ps->fext[3 * s];
+      fy += ps->fext[3 * s + 1];
+      fz += ps->fext[3 * s + 2];
+    }
+    F[3 * s] = fx;
+    F[3 * s + 1] = fy;
+    F[3 * s + 2] = fz;
+    T[3 * s] = tx;
+    T[3 * s + 1] = ty;
+    T[3 * s + 2] = tz;
+    if (!KICK) continue;
+    double vv[3] = {vn[3 * s], vn[3 * s + 1], vn[3 * s + 2]};
+    double work = half_kick(vv, F + 3 * s, h, im[s], FLUID, FLUID ? ps->fext + 3 * s : NULL, FLUID ? ps->dragc[s] : 0.0,
+                            FLUID ? ps->dragu + 3 * s : NULL);
+    vn[3 * s] = vv[0];
+    vn[3 * s + 1] = vv[1];
+    vn[3 * s + 2] = vv[2];
+    const double iis = h * ii[s];
+    const double w0 = wn[3 * s] + iis * tx, w1 = wn[3 * s + 1] + iis * ty, w2 = wn[3 * s + 2] + iis * tz;
+    wn[3 * s] = w0;
+    wn[3 * s + 1] = w1;
+    wn[3 * s + 2] = w2;
+    ps->diss[n][s] = ps->diss[c][s] + ps->dstep[s];
+    if (FLUID) {
+      ps->wext[n][s] += work + ps->wstep[s];
+      const double cc = ps->dragc[s];
+      for (int d = 0; d < 3; d++) ps->ffluid[3 * s + d] = ps->fext[3 * s + d] + cc * (ps->dragu[3 * s + d] - vv[d]);
+    } else {
+      ps->wext[n][s] = ps->wext[c][s] + ps->wstep[s];
+    }
+    /* non-finite state: the sum is NaN if any term is NaN or infinite */
+    const double chk = vv[0] + vv[1] + vv[2] + w0 + w1 + w2 + xn[4 * s] + xn[4 * s + 1] + xn[4 * s + 2];
+    if (chk - chk != 0 && wk->bad_slot < 0) {
+      wk->bad_slot = s;
+      wk->bad_kind = 2;
+      wk->bad_other = -1;
+      wk->bad_value = chk;
+    }
+  }
+}
+
+static void gather_fn(void *arg, int64_t b, int64_t e, int worker) {
+  pass_arg *a = arg;
+  gr_worker *wk = &a->ps->workers[worker];
+  if (a->mode == 0) {
+    if (a->fluid)
+      gather_range(a->ps, b, e, wk, 1, 0);
+    else
+      gather_range(a->ps, b, e, wk, 0, 0);
+  } else {
+    if (a->fluid)
+      gather_range(a->ps, b, e, wk, 1, 1);
+    else
+      gather_range(a->ps, b, e, wk, 0, 1);
+  }
+}
+
+static void force_fn(void *arg, int64_t b, int64_t e, int worker) {
+  pass_arg *a = arg;
+  granula_particles *ps = a->ps;
+  for (int64_t t = b; t < e; t++) ps->kernel(ps, ps->task_first[t], ps->task_first[t + 1], &ps->workers[worker]);
+}
+
+static void reset_workers(granula_particles *ps) {
+  for (int i = 0; i < GR_MAXWORKERS; i++) {
+    ps->workers[i].maxdisp2 = 0;
+    ps->workers[i].bad_slot = -1;
+    ps->workers[i].bad_kind = 0;
+  }
+}
+
+/* The first offender (smallest slot) over all workers; -1 if none. */
+static int find_bad(granula_particles *ps) {
+  int best = -1;
+  for (int i = 0; i < GR_MAXWORKERS; i++)
+    if (ps->workers[i].bad_slot >= 0 && (best < 0 || ps->workers[i].bad_slot < ps->workers[best].bad_slot)) best = i;
+  return best;
+}
+
+static double max_disp(granula_particles *ps) {
+  double m = 0;
+  for (int i = 0; i < GR_MAXWORKERS; i++) m = fmax(m, ps->workers[i].maxdisp2);
+  return sqrt(m);
+}
+
+static double wall_disp(granula_particles *ps) {
+  double m = 0;
+  for (int w = 0; w < ps->nwall; w++) {
+    const gr_wall *wl = &ps->wall[w];
+    if (!wl->active) continue;
+    double d2 = 0;
+    for (int d = 0; d < 3; d++) d2 += (wl->pcur[d] - wl->p_build[d]) * (wl->pcur[d] - wl->p_build[d]);
+    m = fmax(m, sqrt(d2));
+  }
+  return m;
+}
+
+/* Forces of the committed state without advancing (after a change of the
+ * scene): the kernels run with dt = 0, so histories are only rotated. */
+static void setup_forces(granula_particles *ps) {
+  int c = ps->cur, n = c ^ 1;
+  memcpy(ps->x[n], ps->x[c], (size_t)ps->nlocal * 4 * sizeof(double));
+  memcpy(ps->v[n], ps->v[c], (size_t)ps->nlocal * 3 * sizeof(double));
+  memcpy(ps->w[n], ps->w[c], (size_t)ps->nlocal * 3 * sizeof(double));
+  granula__ghost_forward(ps, n);
+  for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time, ps->wall[w].pcur);
+  ps->kdt = 0.0;
+  pass_arg a = {ps, ps->has_fluid, 0};
+  reset_workers(ps);
+  granula__parallel_for(ps->ctx, ps->ntasks, 1, force_fn, &a);
+  granula__parallel_for(ps->ctx, ps->nlocal, 256, gather_fn, &a);
+  ps->forces_valid = 1;
+  ps->rbuf = n;
+}
+
+static int nthreads_capped(granula_ctx *ctx) {
+  int t = granula__threads(ctx);
+  return t < GR_MAXWORKERS ? t : GR_MAXWORKERS;
+}
+
+/* Make the committed state fully evaluated: pair tables, neighbour list,
+ * forces.  Changes no physical quantity (used by const accessors too). */
+int granula__prepare(granula_particles *ps, const char *fn);
+int granula__prepare(granula_particles *ps, const char *fn) {
+  if (!ps->committed) {
+    int st = granula__ps_commit(ps, fn);
+    if (st) return st;
+  }
+  if (!ps->list_valid) {
+    int st = granula__neighbor_rebuild(ps, fn);
+    if (st) return st;
+    ps->forces_valid = 0;
+  }
+  if (ps->ntasks != nthreads_capped(ps->ctx)) granula__partition(ps);
+  if (!ps->forces_valid) {
+    double t0 = granula__now();
+    setup_forces(ps);
+    ps->t_force += granula__now() - t0;
+  }
+  return GRANULA_OK;
+}
+
+static void wall_forces(granula_particles *ps, int b) {
+  for (int w = 0; w < ps->nwall; w++) ps->wall[w].force[b][0] = ps->wall[w].force[b][1] = ps->wall[w].force[b][2] = 0;
+  const unsigned char *t = ps->wtouch[b];
+  for (int64_t k = 0; k < ps->nwpairs; k++) {
+    if (!t[k]) continue;
+    double *f = ps->wall[ps->wj[k]].force[b];
+    f[0] += ps->wreact[b][3 * k];
+    f[1] += ps->wreact[b][3 * k + 1];
+    f[2] += ps->wreact[b][3 * k + 2];
+  }
+}
+
+int granula__integrate(granula_particles *ps, int64_t nsteps) {
+  static const char *fn = "granula_particles_step";
+  granula_ctx *ctx = ps->ctx;
+  for (int64_t step = 0; step < nsteps; step++) {
+    int st = granula__prepare(ps, fn);
+    if (st) return st;
+    const int c = ps->cur, n = c ^ 1;
+    pass_arg a = {ps, ps->has_fluid, 1};
+    double t0 = granula__now();
+    for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time + ps->dt, ps->wall[w].pcur);
+    reset_workers(ps);
+    granula__parallel_for(ctx, ps->nlocal, 256, drift_fn, &a);
+    if (max_disp(ps) + wall_disp(ps) > 0.5 * ps->skin) {
+      ps->t_integ += granula__now() - t0;
+      st = granula__neighbor_rebuild(ps, fn);
+      if (st) return st;
+      if (ps->ntasks != nthreads_capped(ctx)) granula__partition(ps);
+      setup_forces(ps); /* the slots were re-sorted: fown etc. are recomputed */
+      t0 = granula__now();
+      for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time + ps->dt, ps->wall[w].pcur);
+      reset_workers(ps);
+      granula__parallel_for(ctx, ps->nlocal, 256, drift_fn, &a);
+      if (max_disp(ps) + wall_disp(ps) > 0.5 * ps->skin)
+        return granula__error(ctx, GRANULA_E_UNSTABLE,
+                              "%s: a particle or wall moves more than half the neighbour skin (%g m) in one step at step %lld "
+                              "(t = %g s); state kept at step %lld",
+                              fn, 0.5 * ps->skin, (long long)ps->step + 1, ps->time, (long long)ps->step);
+    }
+    granula__ghost_forward(ps, n);
+    double t1 = granula__now();
+    ps->t_integ += t1 - t0;
+    ps->kdt = ps->dt;
+    granula__parallel_for(ctx, ps->ntasks, 1, force_fn, &a);
+    double t2 = granula__now();
+    ps->t_force += t2 - t1;
+    granula__parallel_for(ctx, ps->nlocal, 256, gather_fn, &a);
+    ps->t_integ += granula__now() - t2;
+    int bad = find_bad(ps);
+    if (bad >= 0) {
+      const gr_worker *wk = &ps->workers[bad];
+      long long idi = (long long)ps->id[wk->bad_slot];
+      if (wk->bad_kind == 1) {
+        if (wk->bad_other >= 0)
+          return granula__error(ctx, GRANULA_E_UNSTABLE,
+                                "%s: runaway overlap %g m (more than half the smaller radius) between particles id %lld and "
+                                "id %lld at step %lld (t = %g s); state kept at step %lld",
+                                fn, wk->bad_value, idi, (long long)ps->id[wk->bad_other], (long long)ps->step + 1,
+                                ps->time + ps->dt, (long long)ps->step);
+        return granula__error(ctx, GRANULA_E_UNSTABLE,
+                              "%s: particle id %lld overlaps wall %lld by %g m (more than half its radius, or it passed "
+                              "through) at step %lld (t = %g s); state kept at step %lld",
+                              fn, idi, (long long)(-1 - wk->bad_other), wk->bad_value, (long long)ps->step + 1,
+                              ps->time + ps->dt, (long long)ps->step);
+      }
+      return granula__error(ctx, GRANULA_E_UNSTABLE,
+                            "%s: non-finite velocity or position of particle id %lld at step %lld (t = %g s); state kept at "
+                            "step %lld",
+                            fn, idi, (long long)ps->step + 1, ps->time + ps->dt, (long long)ps->step);
+    }
+    wall_forces(ps, n);
+    ps->cur = n;
+    ps->rbuf = n;
+    ps->time += ps->dt;
+    ps->step++;
+  }
+  return GRANULA_OK;
+}
+
+/* ------------------------------------------------------------------ public */
+
+int granula_particles_step(granula_particles *ps, int64_t nsteps) {
+  static const char *fn = "granula_particles_step";
+  if (!ps) return GRANULA_E_INVALID;
+  if (nsteps < 0) return granula__error(ps->ctx, GRANULA_E_INVALID, "%s: nsteps = %lld must be >= 0", fn, (long long)nsteps);
+  if (!(ps->dt > 0)) return granula__error(ps->ctx, GRANULA_E_STATE, "%s: the time step is not set", fn);
+  if (!ps->committed) {
+    int st = granula__ps_commit(ps, fn);
+    if (st) return st;
+  }
+  if (ps->dt > ps->dt_crit)
+    return granula__error(ps->ctx, GRANULA_E_UNSTABLE,
+                          "%s: dt = %g s exceeds the critical step %g s (%s); refused", fn, ps->dt, ps->dt_crit,
+                          ps->law == GRANULA_CONTACT_LINEAR ? "min over particles of sqrt(m / K_n)" : "Rayleigh time");
+  if (nsteps == 0) return GRANULA_OK;
+  if (ps->nlocal == 0) {
+    ps->time += ps->dt * (double)nsteps;
+    ps->step += nsteps;
+    return GRANULA_OK;
+  }
+  return granula__integrate(ps, nsteps);
+}
+
+int granula_particles_critical_timestep(const granula_particles *ps, double *dt) {
+  static const char *fn = "granula_particles_critical_timestep";
+  if (!ps) return GRANULA_E_INVALID;
+  if (!dt) return granula__error(ps->ctx, GRANULA_E_INVALID, "%s: dt is NULL", fn);
+  if (ps->committed) {
+    *dt = ps->dt_crit;
+    return GRANULA_OK;
+  }
+  /* not committed: evaluate on a temporary pair table */
+  granula_particles *mut = (granula_particles *)ps;
+  int st = granula__pair_tables(mut, fn);
+  if (st) return st;
+  for (int64_t s = 0; s < mut->nlocal; s++) granula__ps_set_mass(mut, s);
+  *dt = critical_step(ps);
+  return GRANULA_OK;
+}

@@ -1,0 +1,442 @@
+/* Neighbour search: cell grid + Verlet list with a skin, rebuilt when a
+ * particle (plus the fastest wall) has moved half the skin since the last
+ * build.  At each rebuild the owned particles are wrapped into the periodic
+ * box, the ones that left a non-periodic box are removed, the rest are
+ * re-sorted in cell order (locality for the kernels), ghosts are imported,
+ * and the half list is built: partner j > owner i for owned pairs, and
+ * id(owner) < id(source) for pairs with a ghost, so each physical pair
+ * appears exactly once.  Contact histories are carried over by id pair
+ * through a hash table, so they survive sorting, removal and wrapping. */
+#include "particles_internal.h"
+
+#include <math.h>
+#include <string.h>
+
+void granula__ps_permute(granula_particles *ps, const int64_t *perm, void *scratch);
+void granula__ps_compact(granula_particles *ps, const unsigned char *keep);
+
+/* ------------------------------------------------------------------ history carry */
+
+static uint64_t mix64(uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+static uint64_t key_hash(int64_t a, int64_t b) { return mix64((uint64_t)a * 0x9E3779B97F4A7C15ULL ^ mix64((uint64_t)b)); }
+
+/* Copy every active contact history out of the list into the carry table
+ * (keyed by ids).  Afterwards the list is invalid.  Allocates first. */
+int granula__extract_history(granula_particles *ps, const char *fn) {
+  if (!ps->list_valid) return GRANULA_OK;
+  int c = ps->cur;
+  int64_t count = 0;
+  for (int64_t k = 0; k < ps->npairs; k++) count += ps->touch[c][k] != 0;
+  for (int64_t k = 0; k < ps->nwpairs; k++) count += ps->wtouch[c][k] != 0;
+  if (granula__grow(ps->ctx, (void **)&ps->carry, &ps->cap_carry, count + 1, sizeof(gr_carry)))
+    return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for %lld contact histories", fn, (long long)count);
+  int64_t m = 0;
+  const double *hs = ps->hs[c], *hr = ps->hr[c];
+  for (int64_t i = 0; i < ps->nlocal; i++) {
+    for (int64_t k = ps->pfirst[i]; k < ps->pfirst[i + 1]; k++) {
+      if (!ps->touch[c][k]) continue;
+      int64_t j = ps->pj[k];
+      gr_carry *e = &ps->carry[m++];
+      e->a = ps->id[i];
+      e->b = ps->id[j];
+      for (int d = 0; d < 3; d++) {
+        e->s[d] = hs[3 * k + d];
+        e->r[d] = hr ? hr[3 * k + d] : 0.0;
+      }
+    }
+    for (int64_t k = ps->wfirst[i]; k < ps->wfirst[i + 1]; k++) {
+      if (!ps->wtouch[c][k]) continue;
+      gr_carry *e = &ps->carry[m++];
+      e->a = ps->id[i];
+      e->b = -1 - (int64_t)ps->wj[k];
+      for (int d = 0; d < 3; d++) {
+        e->s[d] = ps->whs[c][3 * k + d];
+        e->r[d] = ps->whr[c] ? ps->whr[c][3 * k + d] : 0.0;
+      }
+    }
+  }
+  ps->ncarry = m;
+  ps->have_carry = 1;
+  ps->list_valid = 0;
+  ps->nghost = 0;
+  return GRANULA_OK;
+}
+
+/* Hash of the carried histories by (min id, max id) (walls: (id, -1-w)). */
+static int carry_hash(granula_particles *ps, const char *fn, int64_t *mask_out) {
+  int64_t cap = 16;
+  while (cap < 2 * ps->ncarry + 2) cap *= 2;
+  if (granula__grow(ps->ctx, (void **)&ps->hash, &ps->cap_hash, cap, sizeof(int64_t)))
+    return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the contact-history table", fn);
+  int64_t mask = cap - 1;
+  for (int64_t h = 0; h < cap; h++) ps->hash[h] = -1;
+  for (int64_t e = 0; e < ps->ncarry; e++) {
+    int64_t a = ps->carry[e].a, b = ps->carry[e].b;
+    int64_t lo = b < 0 ? a : (a < b ? a : b), hi = b < 0 ? b : (a < b ? b : a);
+    uint64_t h = key_hash(lo, hi) & (uint64_t)mask;
+    while (ps->hash[h] >= 0) h = (h + 1) & (uint64_t)mask;
+    ps->hash[h] = e;
+  }
+  *mask_out = mask;
+  return GRANULA_OK;
+}
+
+static const gr_carry *carry_find(const granula_particles *ps, int64_t mask, int64_t a, int64_t b) {
+  int64_t lo = b < 0 ? a : (a < b ? a : b), hi = b < 0 ? b : (a < b ? b : a);
+  uint64_t h = key_hash(lo, hi) & (uint64_t)mask;
+  while (ps->hash[h] >= 0) {
+    const gr_carry *e = &ps->carry[ps->hash[h]];
+    int64_t elo = e->b < 0 ? e->a : (e->a < e->b ? e->a : e->b);
+    int64_t ehi = e->b < 0 ? e->b : (e->a < e->b ? e->b : e->a);
+    if (elo == lo && ehi == hi) return e;
+    h = (h + 1) & (uint64_t)mask;
+  }
+  return NULL;
+}
+
+/* ------------------------------------------------------------------ storage */
+
+static int grow_pairs(granula_particles *ps, int64_t need) {
+  int have_hr = !ps->use_rolling || (ps->hr[0] && ps->hr[1]);
+  if (need <= ps->cap_pairs && ps->pj && have_hr) return GRANULA_OK;
+  int64_t nc = ps->cap_pairs > 0 ? ps->cap_pairs : 1024;
+  while (nc < need) nc = nc + nc / 2;
+  void **arr[9] = {(void **)&ps->pj,     (void **)&ps->touch[0], (void **)&ps->touch[1],
+                   (void **)&ps->hs[0],  (void **)&ps->hs[1],    (void **)&ps->react[0],
+                   (void **)&ps->react[1], (void **)&ps->hr[0],  (void **)&ps->hr[1]};
+  size_t el[9] = {sizeof(int32_t), 1, 1, 3 * sizeof(double), 3 * sizeof(double), 6 * sizeof(double),
+                  6 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double)};
+  int na = ps->use_rolling ? 9 : 7;
+  for (int i = 0; i < na; i++) {
+    void *q = granula__realloc(ps->ctx, *arr[i], (size_t)nc * el[i]);
+    if (!q) return GRANULA_E_NOMEM;
+    *arr[i] = q;
+  }
+  if (!ps->use_rolling) {
+    granula__free(ps->ctx, ps->hr[0]);
+    granula__free(ps->ctx, ps->hr[1]);
+    ps->hr[0] = ps->hr[1] = NULL;
+  }
+  ps->cap_pairs = nc;
+  return GRANULA_OK;
+}
+
+static int grow_wpairs(granula_particles *ps, int64_t need) {
+  if (need <= ps->cap_wpairs && ps->wj) return GRANULA_OK;
+  int64_t nc = ps->cap_wpairs > 0 ? ps->cap_wpairs : 256;
+  while (nc < need) nc = nc + nc / 2;
+  void **arr[9] = {(void **)&ps->wj,      (void **)&ps->wtouch[0], (void **)&ps->wtouch[1],
+                   (void **)&ps->whs[0],  (void **)&ps->whs[1],    (void **)&ps->wreact[0],
+                   (void **)&ps->wreact[1], (void **)&ps->whr[0],  (void **)&ps->whr[1]};
+  size_t el[9] = {sizeof(int32_t), 1, 1, 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double),
+                  3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double)};
+  for (int i = 0; i < 9; i++) {
+    void *q = granula__realloc(ps->ctx, *arr[i], (size_t)nc * el[i]);
+    if (!q) return GRANULA_E_NOMEM;
+    *arr[i] = q;
+  }
+  ps->cap_wpairs = nc;
+  return GRANULA_OK;
+}
+
+/* Wall list: for each owned slot the active walls whose plane is within
+ * R + skin in front of the centre (and not more than R behind it: a centre
+ * behind the plane is a particle that passed through, caught as a runaway
+ * overlap by the kernel). */
+static int wall_list(granula_particles *ps, const char *fn) {
+  int64_t n = ps->nlocal, m = 0;
+  const double *x = ps->x[ps->cur];
+  if (grow_wpairs(ps, 64)) return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the wall list", fn);
+  for (int64_t i = 0; i < n; i++) {
+    ps->wfirst[i] = m;
+    double r = x[4 * i + 3];
+    for (int w = 0; w < ps->nwall; w++) {
+      const gr_wall *wl = &ps->wall[w];
+      if (!wl->active) continue;
+      double p[3];
+      granula__wall_point(ps, wl, ps->time, p);
+      double d = (x[4 * i] - p[0]) * wl->n[0] + (x[4 * i + 1] - p[1]) * wl->n[1] + (x[4 * i + 2] - p[2]) * wl->n[2];
+      if (d >= r + ps->skin || d <= -r) continue;
+      if (m >= ps->cap_wpairs && grow_wpairs(ps, m + 1))
+        return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the wall list", fn);
+      ps->wj[m++] = (int32_t)w;
+    }
+  }
+  ps->wfirst[n] = m;
+  ps->nwpairs = m;
+  return GRANULA_OK;
+}
+
+/* ------------------------------------------------------------------ grid */
+
+static inline int64_t cell_coord(double x, double lo, double inv, int64_t n) {
+  double c = (x - lo) * inv;
+  if (!(c >= 0)) return 0;
+  if (c >= (double)(n - 1)) return n - 1;
+  return (int64_t)c;
+}
+
+static inline int64_t cell_of(const granula_particles *ps, const double *p) {
+  int64_t ix = cell_coord(p[0], ps->glo[0], ps->ginv, ps->gn[0]);
+  int64_t iy = cell_coord(p[1], ps->glo[1], ps->ginv, ps->gn[1]);
+  int64_t iz = cell_coord(p[2], ps->glo[2], ps->ginv, ps->gn[2]);
+  return ix + ps->gn[0] * (iy + ps->gn[1] * iz);
+}
+
+/* Grid over the bounding box of the owned particles, widened by one cutoff
+ * (ghosts live there), bins of at least one cutoff. */
+static int setup_grid(granula_particles *ps, const char *fn) {
+  const double *x = ps->x[ps->cur];
+  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  for (int64_t s = 0; s < ps->nlocal; s++)
+    for (int d = 0; d < 3; d++) {
+      lo[d] = fmin(lo[d], x[4 * s + d]);
+      hi[d] = fmax(hi[d], x[4 * s + d]);
+    }
+  double cut = ps->cutoff_max;
+  double bin = cut;
+  int64_t n_all_est = ps->nlocal * 2 + 64;
+  for (;;) {
+    int64_t total = 1;
+    for (int d = 0; d < 3; d++) {
+      ps->glo[d] = lo[d] - cut;
+      double ext = hi[d] - lo[d] + 2 * cut;
+      int64_t n = (int64_t)(ext / bin) + 1;
+      if (n < 1) n = 1;
+      ps->gn[d] = n;
+      total *= n;
+      if (total > 64 * n_all_est) break;
+    }
+    if (total <= 8 * n_all_est || total <= 4096) {
+      ps->ncell = total;
+      break;
+    }
+    bin *= 1.5;
+  }
+  ps->ginv = 1.0 / bin;
+  if (granula__grow(ps->ctx, (void **)&ps->cell_first, &ps->cap_cell, ps->ncell + 2, sizeof(int64_t)))
+    return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for %lld cells", fn, (long long)ps->ncell);
+  return GRANULA_OK;
+}
+
+/* Counting sort of items [0, n) into cells (cell_first, cell_items). */
+static int bin_items(granula_particles *ps, int64_t n, const char *fn) {
+  if (granula__grow(ps->ctx, (void **)&ps->cell_items, &ps->cap_items, n + 1, sizeof(int32_t)) ||
+      granula__grow(ps->ctx, (void **)&ps->scratch_i64, &ps->cap_scratch_i64, n + 1, sizeof(int64_t)))
+    return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the cell list", fn);
+  int64_t *cf = ps->cell_first, *cell = ps->scratch_i64;
+  const double *x = ps->x[ps->cur];
+  memset(cf, 0, (size_t)(ps->ncell + 2) * sizeof(int64_t));
+  for (int64_t s = 0; s < n; s++) {
+    cell[s] = cell_of(ps, x + 4 * s);
+    cf[cell[s] + 2]++;
+  }
+  for (int64_t c = 0; c < ps->ncell; c++) cf[c + 2] += cf[c + 1];
+  for (int64_t s = 0; s < n; s++) ps->cell_items[cf[cell[s] + 1]++] = (int32_t)s;
+  /* now cf[c] .. cf[c+1] is cell c */
+  return GRANULA_OK;
+}
+
+/* ------------------------------------------------------------------ rebuild */
+
+static void remove_lost(granula_particles *ps, unsigned char *keep) {
+  const double *x = ps->x[ps->cur];
+  int64_t nlost = 0;
+  for (int64_t s = 0; s < ps->nlocal; s++) {
+    keep[s] = 1;
+    for (int d = 0; d < 3; d++)
+      if (!ps->periodic[d] && (x[4 * s + d] < ps->lo[d] || x[4 * s + d] > ps->hi[d])) keep[s] = 0;
+    if (!keep[s]) {
+      nlost++;
+      granula__log(ps->ctx, GRANULA_LOG_WARN,
+                   "granula_particles_step: particle id %lld left the box at (%g, %g, %g), t = %g s; removed",
+                   (long long)ps->id[s], x[4 * s], x[4 * s + 1], x[4 * s + 2], ps->time);
+    }
+  }
+  if (nlost) {
+    granula__ps_compact(ps, keep);
+    ps->lost += (double)nlost;
+  }
+}
+
+/* Task partition of the owned particles with balanced pair counts. */
+void granula__partition(granula_particles *ps);
+void granula__partition(granula_particles *ps) {
+  int T = granula__threads(ps->ctx);
+  if (T > GR_MAXWORKERS) T = GR_MAXWORKERS;
+  if (T < 1) T = 1;
+  ps->ntasks = T;
+  int64_t n = ps->nlocal;
+  double total = (double)ps->npairs + 2.0 * (double)n;
+  ps->task_first[0] = 0;
+  int64_t s = 0;
+  for (int t = 1; t < T; t++) {
+    double target = total * t / T;
+    while (s < n && (double)ps->pfirst[s] + 2.0 * (double)s < target) s++;
+    ps->task_first[t] = s;
+  }
+  ps->task_first[T] = n;
+}
+
+int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
+  double t0 = granula__now();
+  int st = granula__extract_history(ps, fn);
+  if (st) return st;
+  ps->nghost = 0;
+  int64_t n = ps->nlocal;
+  /* scratch: permutation (8 bytes) and array permute (32 bytes per slot) */
+  size_t need = (size_t)(n + 1) * 32;
+  if (ps->cap_scratch < need) {
+    void *q = granula__realloc(ps->ctx, ps->scratch, need);
+    if (!q) return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the spatial sort", fn);
+    ps->scratch = q;
+    ps->cap_scratch = need;
+  }
+  if (granula__grow(ps->ctx, (void **)&ps->scratch_i64, &ps->cap_scratch_i64, n + 1, sizeof(int64_t)))
+    return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the spatial sort", fn);
+  /* 1. wrap, drop lost particles */
+  if (ps->has_box) {
+    granula__periodic_wrap(ps);
+    remove_lost(ps, ps->scratch);
+    n = ps->nlocal;
+  }
+  /* 2. spatial sort in cell order */
+  if (n > 0) {
+    st = setup_grid(ps, fn);
+    if (st) return st;
+    st = bin_items(ps, n, fn);
+    if (st) return st;
+    int64_t *perm = ps->scratch_i64;
+    for (int64_t s = 0; s < n; s++) perm[s] = ps->cell_items[s];
+    granula__ps_permute(ps, perm, ps->scratch);
+  }
+  /* 3. ghosts, then bin everything */
+  st = granula__periodic_ghosts(ps, fn);
+  if (st) return st;
+  int64_t nall = n + ps->nghost;
+  if (n > 0) {
+    st = bin_items(ps, nall, fn);
+    if (st) return st;
+  }
+  /* 4. half list */
+  if (granula__grow(ps->ctx, (void **)&ps->pfirst, &ps->cap_pfirst, n + 1, sizeof(int64_t)) ||
+      granula__grow(ps->ctx, (void **)&ps->rfirst, &ps->cap_rfirst, n + 1, sizeof(int64_t)) ||
+      granula__grow(ps->ctx, (void **)&ps->wfirst, &ps->cap_wfirst, n + 1, sizeof(int64_t)))
+    return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the neighbour list", fn);
+  if (grow_pairs(ps, 8 * n + 16)) return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the neighbour list", fn);
+  const double *x = ps->x[ps->cur];
+  const int64_t *id = ps->id;
+  double skin = ps->skin;
+  int64_t np = 0;
+  int64_t gx = ps->gn[0], gy = ps->gn[1], gz = ps->gn[2];
+  for (int64_t i = 0; i < n; i++) {
+    ps->pfirst[i] = np;
+    const double xi = x[4 * i], yi = x[4 * i + 1], zi = x[4 * i + 2], ri = x[4 * i + 3];
+    int64_t ix = cell_coord(xi, ps->glo[0], ps->ginv, gx), iy = cell_coord(yi, ps->glo[1], ps->ginv, gy),
+            iz = cell_coord(zi, ps->glo[2], ps->ginv, gz);
+    for (int64_t cz = iz - 1; cz <= iz + 1; cz++) {
+      if (cz < 0 || cz >= gz) continue;
+      for (int64_t cy = iy - 1; cy <= iy + 1; cy++) {
+        if (cy < 0 || cy >= gy) continue;
+        for (int64_t cx = ix - 1; cx <= ix + 1; cx++) {
+          if (cx < 0 || cx >= gx) continue;
+          int64_t c = cx + gx * (cy + gy * cz);
+          for (int64_t q = ps->cell_first[c]; q < ps->cell_first[c + 1]; q++) {
+            int64_t j = ps->cell_items[q];
+            if (j < n) {
+              if (j <= i) continue;
+            } else if (!(id[i] < id[j])) {
+              continue;
+            }
+            double dx = xi - x[4 * j], dy = yi - x[4 * j + 1], dz = zi - x[4 * j + 2];
+            double rc = ri + x[4 * j + 3] + skin;
+            if (dx * dx + dy * dy + dz * dz >= rc * rc) continue;
+            if (np >= ps->cap_pairs && grow_pairs(ps, np + 1))
+              return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the neighbour list", fn);
+            ps->pj[np++] = (int32_t)j;
+          }
+        }
+      }
+    }
+    /* deterministic order inside the row: ascending partner slot */
+    int64_t a = ps->pfirst[i];
+    for (int64_t u = a + 1; u < np; u++) {
+      int32_t v = ps->pj[u];
+      int64_t w = u - 1;
+      while (w >= a && ps->pj[w] > v) {
+        ps->pj[w + 1] = ps->pj[w];
+        w--;
+      }
+      ps->pj[w + 1] = v;
+    }
+  }
+  ps->pfirst[n] = np;
+  ps->npairs = np;
+  /* 5. reverse list: pairs whose partner is slot p or an image of p */
+  if (granula__grow(ps->ctx, (void **)&ps->rpair, &ps->cap_rpair, np + 1, sizeof(int64_t)))
+    return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the reverse list", fn);
+  int64_t *rf = ps->rfirst;
+  memset(rf, 0, (size_t)(n + 1) * sizeof(int64_t));
+  for (int64_t k = 0; k < np; k++) {
+    int64_t j = ps->pj[k];
+    int64_t tgt = j < n ? j : ps->ghost_src[j - n];
+    rf[tgt + 1]++;
+  }
+  for (int64_t p = 0; p < n; p++) rf[p + 1] += rf[p];
+  {
+    int64_t *fill = ps->scratch_i64;
+    for (int64_t p = 0; p < n; p++) fill[p] = rf[p];
+    for (int64_t k = 0; k < np; k++) {
+      int64_t j = ps->pj[k];
+      int64_t tgt = j < n ? j : ps->ghost_src[j - n];
+      ps->rpair[fill[tgt]++] = k;
+    }
+  }
+  /* 6. wall list */
+  st = wall_list(ps, fn);
+  if (st) return st;
+  /* 7. carried histories into the new slots */
+  int64_t mask = 0;
+  if (ps->have_carry && ps->ncarry > 0) {
+    st = carry_hash(ps, fn, &mask);
+    if (st) return st;
+  }
+  int c = ps->cur;
+  for (int64_t i = 0; i < n; i++) {
+    for (int64_t k = ps->pfirst[i]; k < ps->pfirst[i + 1]; k++) {
+      const gr_carry *e = ps->ncarry ? carry_find(ps, mask, id[i], id[ps->pj[k]]) : NULL;
+      double sg = e && e->a == id[i] ? 1.0 : -1.0;
+      ps->touch[c][k] = e != NULL;
+      for (int d = 0; d < 3; d++) {
+        ps->hs[c][3 * k + d] = e ? sg * e->s[d] : 0.0;
+        if (ps->hr[c]) ps->hr[c][3 * k + d] = e ? sg * e->r[d] : 0.0;
+      }
+      for (int d = 0; d < 6; d++) ps->react[c][6 * k + d] = 0.0;
+    }
+    for (int64_t k = ps->wfirst[i]; k < ps->wfirst[i + 1]; k++) {
+      const gr_carry *e = ps->ncarry ? carry_find(ps, mask, id[i], -1 - (int64_t)ps->wj[k]) : NULL;
+      ps->wtouch[c][k] = e != NULL;
+      for (int d = 0; d < 3; d++) {
+        ps->whs[c][3 * k + d] = e ? e->s[d] : 0.0;
+        ps->whr[c][3 * k + d] = e ? e->r[d] : 0.0;
+        ps->wreact[c][3 * k + d] = 0.0;
+      }
+    }
+  }
+  /* 8. reference positions for the displacement trigger */
+  for (int64_t s = 0; s < n; s++)
+    for (int d = 0; d < 3; d++) ps->xbuild[3 * s + d] = x[4 * s + d];
+  for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time, ps->wall[w].p_build);
+  ps->have_carry = 0;
+  ps->ncarry = 0;
+  ps->list_valid = 1;
+  ps->rebuilds++;
+  granula__partition(ps);
+  ps->t_neigh += granula__now() - t0;
+  return GRANULA_OK;
+}

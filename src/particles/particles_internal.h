@@ -1,0 +1,256 @@
+/* Internal state of the DEM engine (granula_particles).  Not installed.
+ *
+ * Layout (see docs/dem-implementation.md):
+ *  - per-particle arrays, structure of arrays, indexed by a storage slot.
+ *    Slots 0..nlocal-1 are owned particles (re-sorted in cell order at every
+ *    neighbour rebuild), slots nlocal..nlocal+nghost-1 are ghosts (periodic
+ *    images, or -- later -- particles imported from a neighbouring subdomain).
+ *  - the dynamic state (positions, velocities, forces, contact histories,
+ *    energy accumulators) is double buffered: a step reads buffer `cur` and
+ *    writes buffer `cur ^ 1`, and the buffers are swapped only when the whole
+ *    step validated.  A step that fails (GRANULA_E_UNSTABLE) leaves the
+ *    state exactly at the last good step, at no extra memory traffic.
+ *  - a half Verlet list (CSR, owner i, partner j > i or a ghost) with the
+ *    contact history stored in the pair slots; forces of a pair are computed
+ *    once, the force on the owner is summed in registers, the reaction on the
+ *    partner is stored in the pair slot and gathered per particle over a
+ *    reverse list in a fixed order: bitwise identical for any thread count.
+ */
+#ifndef GRANULA_PARTICLES_INTERNAL_H
+#define GRANULA_PARTICLES_INTERNAL_H
+
+#include "../core/core.h"
+
+#include <stdint.h>
+
+#define GR_PI 3.14159265358979323846
+#define GR_NKEYS 11 /* material keys 1..GR_NKEYS */
+#define GR_MAXWORKERS 64
+
+/* Material: indexed by key (slot 0 unused). */
+typedef struct {
+  double v[GR_NKEYS + 1];
+} gr_material;
+
+/* An override of a pair value (granula_particles_set_pair). */
+typedef struct {
+  int a, b, key;
+  double value;
+} gr_pair_override;
+
+/* Mixed pair parameters, precomputed at commit (material.c). */
+typedef struct {
+  double kn, ks, mu;      /* linear springs, Coulomb coefficient */
+  double beta_ks, eta;    /* rolling: K_r = beta_ks * rbar^2, M_p = eta rbar |F_n| */
+  double cn, ct;          /* 2 zeta sqrt(k): damping coefficient = c sqrt(m_eff) (linear) */
+  double zn, zt;          /* fractions of critical damping */
+  double estar, gstar;    /* Hertz-Mindlin effective moduli */
+  double beta;            /* rolling stiffness factor (Hertz: K_r = beta S_t rbar^2) */
+} gr_pair;
+
+/* A plane wall. */
+typedef struct {
+  int active;
+  int mat;
+  double p0[3];  /* point at the time origin of its motion */
+  double n[3];   /* unit normal (particles live on this side) */
+  double v[3];   /* velocity */
+  double t0;     /* simulated time at which p0 was recorded */
+  double force[2][3]; /* force the particles exerted on it, last step (double buffered) */
+  double p_build[3];  /* point at the last list build */
+  double pcur[3];     /* point at the end of the step being computed */
+} gr_wall;
+
+/* Per-worker scratch of a step (no false sharing: padded). */
+typedef struct {
+  double maxdisp2;
+  double wall_f[3];
+  int64_t bad_slot;      /* slot of the first offender, -1 if none */
+  int bad_kind;          /* 0 none, 1 overlap, 2 NaN */
+  double bad_value;
+  int64_t bad_other;     /* partner slot, or -1 - wall */
+  char pad[64];
+} gr_worker;
+
+/* A carried contact history (keyed by ids), used across rebuilds. */
+typedef struct {
+  int64_t a, b;    /* owner id, partner id (or -1 - wall index) */
+  double s[3];     /* tangential spring force on the owner */
+  double r[3];     /* rolling moment on the owner */
+} gr_carry;
+
+typedef void (*gr_pair_kernel)(granula_particles *ps, int64_t begin, int64_t end, gr_worker *w);
+
+struct granula_particles {
+  granula_ctx *ctx;
+
+  /* ---- configuration ---- */
+  double dt;
+  double kdt; /* dt seen by the kernels (0 for a force evaluation without a step) */
+  int forces_valid; /* f[cur], t[cur] are the forces of the committed state */
+  double g[3];
+  int has_box;
+  double lo[3], hi[3];
+  int periodic[3];
+  int law; /* GRANULA_CONTACT_* */
+  double skin_user; /* <= 0: automatic */
+
+  int nmat, cap_mat;
+  gr_material *mat;
+  int nover, cap_over;
+  gr_pair_override *over;
+
+  int nwall, cap_wall;
+  gr_wall *wall;
+
+  /* ---- derived at commit ---- */
+  int committed;      /* pair tables, masses and kernel selection current */
+  int nmat_table;
+  gr_pair *pair;      /* nmat x nmat, row major */
+  int use_rolling, use_damping;
+  gr_pair_kernel kernel;
+  double skin, cutoff_max; /* skin; max interaction distance 2 R_max + skin */
+  double dt_crit;
+  double rmax;
+
+  /* ---- particles ---- */
+  int64_t nlocal, nghost, cap_local, cap_all;
+  int64_t next_id;
+  int cur; /* committed buffer */
+  int rbuf; /* buffer holding touch flags, histories and reactions of the committed state */
+  /* double-buffered dynamic state */
+  double *x[2];   /* 4 per slot: x y z radius (cap_all) */
+  double *v[2];   /* 3 (cap_all) */
+  double *w[2];   /* 3 (cap_all) */
+  double *f[2];   /* 3 (cap_local) */
+  double *t[2];   /* 3 (cap_local) */
+  double *diss[2]; /* 1 cumulative dissipated energy (cap_local) */
+  double *wext[2]; /* 1 cumulative external work (cap_local) */
+  /* static-ish per slot */
+  double *mass;     /* cap_all */
+  double *inv_mass; /* cap_all, 0 for fixed */
+  double *inv_inertia; /* cap_local, 0 for fixed */
+  int *matid;       /* cap_all */
+  int64_t *id;      /* cap_all */
+  unsigned char *fixed; /* cap_local */
+  double *xbuild;   /* 3, positions at last build (cap_local) */
+  double *fown;     /* 3 force on the owner from its own pairs (cap_local) */
+  double *town;     /* 3 */
+  double *dstep;    /* 1 dissipation of the step by the owner's pairs (cap_local) */
+  double *wstep;    /* 1 wall work of the step */
+  int *ncontact;    /* contacts of the last step per slot (cap_local, computed on demand) */
+  /* optional fluid-force fields (allocated when first set) */
+  int has_fluid;
+  double *fext;     /* 3 */
+  double *dragc;    /* 1 */
+  double *dragu;    /* 3 */
+  double *ffluid;   /* 3 */
+
+  /* ghosts */
+  int64_t *ghost_src;  /* local slot of the source, per ghost (cap ghost) */
+  double *ghost_shift; /* 3 per ghost */
+  int64_t cap_ghost, cap_ghost_shift;
+
+  /* rank (ascending id) bookkeeping */
+  int64_t *rank_id;  /* ids of live particles ascending, nlocal entries (cap_local) */
+  int32_t *slot_of_id; /* next_id entries, -1 if removed */
+  int64_t cap_slot_of_id;
+
+  /* ---- neighbour list ---- */
+  int list_valid;
+  int64_t npairs, cap_pairs;
+  int64_t *pfirst;     /* nlocal + 1 */
+  int32_t *pj;         /* partner slot (local or ghost) */
+  unsigned char *touch[2];
+  double *hs[2];       /* 3 per pair tangential spring force on the owner */
+  double *hr[2];       /* 3 per pair rolling moment on the owner (only if rolling) */
+  double *react[2];    /* 6 per pair: force, torque on the partner */
+  int64_t *rfirst;     /* reverse list: nlocal + 1 */
+  int64_t *rpair;      /* pair indices whose partner is (an image of) this slot */
+  int64_t cap_pfirst, cap_rfirst, cap_wfirst, cap_rpair;
+  /* wall list: per owner slot */
+  int64_t nwpairs, cap_wpairs;
+  int64_t *wfirst;     /* nlocal + 1 */
+  int32_t *wj;         /* wall index */
+  unsigned char *wtouch[2];
+  double *whs[2];      /* 3 */
+  double *whr[2];      /* 3 */
+  double *wreact[2];   /* 3: force on the wall */
+  /* cell grid */
+  int64_t ncell, cap_cell;
+  int64_t *cell_first; /* ncell + 1 */
+  int32_t *cell_items;
+  int64_t cap_items;
+  double glo[3], ginv;
+  int64_t gn[3];
+  /* task partition for the pair pass */
+  int ntasks;
+  int64_t task_first[GR_MAXWORKERS + 1];
+  int64_t *scratch_i64; int64_t cap_scratch_i64;
+  void *scratch; size_t cap_scratch;
+  /* carried histories */
+  int have_carry;
+  int64_t ncarry, cap_carry;
+  gr_carry *carry;
+  int64_t *hash; int64_t cap_hash;
+
+  /* ---- counters and measures ---- */
+  double time;
+  int64_t step;
+  double lost;
+  double diss_removed, wext_removed; /* accumulators of removed particles */
+  int64_t rebuilds;
+  double t_neigh, t_force, t_integ; /* seconds */
+  gr_worker workers[GR_MAXWORKERS];
+};
+
+/* ---- particles.c ---- */
+int granula__ps_grow_local(granula_particles *ps, int64_t need);
+int granula__ps_grow_all(granula_particles *ps, int64_t need);
+int granula__grow(granula_ctx *ctx, void **p, int64_t *cap, int64_t need, size_t elsize);
+int granula__ps_commit(granula_particles *ps, const char *fn);
+void granula__ps_invalidate(granula_particles *ps);
+double granula__now(void);
+
+/* ---- material.c ---- */
+void granula__material_defaults(gr_material *m);
+int granula__material_key_ok(int key);
+int granula__material_value_ok(int key, double value);
+int granula__pair_tables(granula_particles *ps, const char *fn);
+const char *granula__material_key_name(int key);
+
+/* ---- neighbor.c ---- */
+int granula__neighbor_rebuild(granula_particles *ps, const char *fn);
+int granula__extract_history(granula_particles *ps, const char *fn);
+double granula__wall_offset(const granula_particles *ps, const gr_wall *wl, double *p);
+
+/* ---- periodic.c ---- */
+/* One imported particle record (periodic image or, later, an MPI neighbour's particle). */
+typedef struct {
+  int64_t src;      /* local source slot (periodic) or -1 (remote) */
+  double shift[3];
+} gr_ghost_rec;
+int granula__periodic_ghosts(granula_particles *ps, const char *fn);
+void granula__ghost_forward(granula_particles *ps, int buf);
+void granula__periodic_wrap(granula_particles *ps);
+int granula__periodic_check(granula_particles *ps, const char *fn);
+
+/* ---- contact kernels ---- */
+gr_pair_kernel granula__linear_kernel(int rolling, int damping);
+gr_pair_kernel granula__hertz_kernel(int rolling, int damping);
+/* Elastic energy of contacts (measure.c uses these). */
+double granula__linear_elastic(const granula_particles *ps);
+double granula__hertz_elastic(const granula_particles *ps);
+double granula__rolling_elastic(const granula_particles *ps);
+
+/* ---- walls.c ---- */
+void granula__wall_point(const granula_particles *ps, const gr_wall *wl, double t, double p[3]);
+
+/* ---- integrate.c ---- */
+int granula__integrate(granula_particles *ps, int64_t nsteps);
+
+/* ---- measure.c ---- */
+int granula__contact_geometry(const granula_particles *ps, int64_t k, double *delta, double n[3],
+                              double *rbar, double *branch);
+
+#endif
