@@ -387,6 +387,70 @@ typedef int (*granula_write_fn)(void *user, const void *data, size_t n);
  * read (0 at end of stream), or (size_t)-1 on failure. */
 typedef size_t (*granula_read_fn)(void *user, void *buf, size_t n);
 
+/* ---- VTK XML output for ParaView ----
+ *
+ * A writer handle turns the public state of particles (and of a grid) into
+ * VTK XML files that ParaView and VTK read natively: binary appended data,
+ * header_type UInt64, each array compressed with zlib in 32 KiB blocks
+ * (compressor="vtkZLibDataCompressor").  The writer keeps its scratch buffers
+ * between calls: writing a frame no larger than an earlier one allocates
+ * nothing through the context (the *_save_* forms: at most the temporary
+ * file name, for paths over 4 KiB).  Blocks are compressed on the context's threads; the bytes are
+ * the same for every thread count.
+ *
+ * Every file carries the simulated time as field data "TimeValue".  The
+ * *_write_* forms stream the file through a write callback (called several
+ * times, in order); the *_save_* forms write to a path, through a temporary
+ * file "path.tmp" renamed over path on success, so that a failed save leaves
+ * an existing file untouched.  Host-owned I/O: nothing is written unless the
+ * host calls these. */
+typedef struct granula_vtk granula_vtk;
+
+/* Create a VTK writer in ctx (zlib level 1: on particle data levels 6 and 9
+ * were measured to save under 0.5 % of the size at 1.7x and 5-9x the time). */
+GRANULA_API int granula_vtk_create(granula_ctx *ctx, granula_vtk **vtk);
+/* Destroy (NULL accepted). */
+GRANULA_API int granula_vtk_destroy(granula_vtk *vtk);
+/* zlib level 1 (fastest) .. 9 (smallest), or 0 for uncompressed binary
+ * (no compressor attribute; each array is a UInt64 byte count + raw data). */
+GRANULA_API int granula_vtk_set_compression(granula_vtk *vtk, int level);
+
+/* Particles as PolyData (.vtp): one point and one vertex cell per particle,
+ * in ascending id order.  Point data: "id" (Int64), "radius", "velocity",
+ * "omega", "force", "fluid_force" (Float64; 1 or 3 components, the fields
+ * GRANULA_P_*), "material", "coordination" (Int32), "fixed" (UInt8). */
+GRANULA_API int granula_vtk_write_particles(granula_vtk *vtk, const granula_particles *ps, granula_write_fn write,
+                                            void *user);
+GRANULA_API int granula_vtk_save_particles(granula_vtk *vtk, const granula_particles *ps, const char *path);
+
+/* Contacts of the last step as PolyData lines for force chains
+ * (granula_particles_get_contacts order): contact c is the line from the
+ * centre of particle i to the centre of j (to the contact point for a wall
+ * contact), points 2c and 2c+1.  Cell data: "ids" (Int64, 2: id_i, id_j,
+ * id_j = -1 - wall for a wall), "normal_force", "tangential_force" (Float64,
+ * 3, force on i), "normal_force_magnitude" (Float64), "contact_point" (3). */
+GRANULA_API int granula_vtk_write_contacts(granula_vtk *vtk, const granula_particles *ps, granula_write_fn write,
+                                           void *user);
+GRANULA_API int granula_vtk_save_contacts(granula_vtk *vtk, const granula_particles *ps, const char *path);
+
+/* ---- .pvd collections (time series for ParaView) ----
+ * A list of (time, file name) entries written as a ParaView collection.
+ * File names are stored as given (copied); ParaView resolves relative names
+ * against the directory of the .pvd file.  Rewriting the collection after
+ * each frame lets ParaView open a run while it is in progress. */
+typedef struct granula_pvd granula_pvd;
+
+GRANULA_API int granula_pvd_create(granula_ctx *ctx, granula_pvd **pvd);
+GRANULA_API int granula_pvd_destroy(granula_pvd *pvd);
+/* Append an entry (time finite; file a non-empty null-terminated string
+ * without control characters, copied). */
+GRANULA_API int granula_pvd_add(granula_pvd *pvd, double time, const char *file);
+/* Number of entries. */
+GRANULA_API int granula_pvd_count(const granula_pvd *pvd, int64_t *n);
+/* Write the collection through a callback, or to a path (via path.tmp). */
+GRANULA_API int granula_pvd_write(const granula_pvd *pvd, granula_write_fn write, void *user);
+GRANULA_API int granula_pvd_save(const granula_pvd *pvd, const char *path);
+
 /* ---- io: end ---- */
 
 #ifdef __cplusplus
