@@ -30,13 +30,38 @@ $(FDIR)/granula.o: bindings/fortran/granula.f90 $(FDIR)/granula_c.o
 fortran-module: $(FDIR)/granula.o
 
 FMODS := $(FDIR)/granula_c.o $(FDIR)/granula.o
-FPROGS := $(FDIR)/test_granula
+FPROGS := $(FDIR)/test_granula $(FDIR)/test_collision $(FDIR)/example_settle
+
+# the C half of the Fortran-vs-C comparison, built like an example
+$(FDIR)/collision_c.o: bindings/fortran/collision_c.c $(B)/stage/.stamp
+	@mkdir -p $(FDIR)
+	$(CC) -std=c11 -O2 -Wall -Wextra -pedantic $$($(FSTAGE) --cflags granula) -c $< -o $@
+
+$(FDIR)/test_collision: bindings/fortran/test_collision.f90 $(FMODS) $(FDIR)/collision_c.o $(B)/stage/.stamp
+	$(GFORTRAN) $(FFLAGS_GR) -I$(FDIR) $< $(FMODS) $(FDIR)/collision_c.o -o $@ \
+	  $$($(FSTAGE) --libs granula) -Wl,-rpath,$(CURDIR)/$(B)/stage/lib
 
 $(FDIR)/%: bindings/fortran/%.f90 $(FMODS) $(B)/stage/.stamp
 	$(GFORTRAN) $(FFLAGS_GR) -I$(FDIR) $< $(FMODS) -o $@ \
 	  $$($(FSTAGE) --libs granula) -Wl,-rpath,$(CURDIR)/$(B)/stage/lib
 
 test-fortran: $(FPROGS)
-	@for p in $(FPROGS); do echo "== $$p"; $$p || exit 1; done
+	@for p in $(FPROGS); do echo "== $$p"; (cd $(FDIR) && $(CURDIR)/$$p) || exit 1; done
 
 EXTRA_CHECKS += test-fortran
+
+# Python: the generated block of granula.py must match granula.h; the test
+# runs with NumPy and again on the plain-list code path.
+test-python: $(B)/stage/.stamp
+	$(PYTHON3) bindings/python/gen_ctypes.py --check granula.h bindings/python/granula.py
+	$(PYTHON3) bindings/python/test_granula.py
+	GRANULA_PY_NO_NUMPY=1 $(PYTHON3) bindings/python/test_granula.py
+
+EXTRA_CHECKS += test-python
+
+# The C++ RAII example (built by test-examples through pkg-config) is run.
+test-cxx-raii: test-examples
+	@mkdir -p $(B)/examples/out
+	$(B)/examples/cxx_raii $(B)/examples/out
+
+EXTRA_CHECKS += test-cxx-raii

@@ -1,0 +1,149 @@
+#!/usr/bin/env python3
+"""Test of the ctypes binding (run by make check, with and without NumPy).
+
+    /usr/bin/python3 bindings/python/test_granula.py [granula.h]
+
+Checks the generated constants against the linked library, errors as
+exceptions with the library's message, the log callback, and the particle
+and output wrappers (values compared bit for bit with the C getters: the
+binding copies, it computes nothing).
+"""
+import os
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import granula  # noqa: E402
+
+failures = []
+
+
+def expect(cond, what):
+    if not cond:
+        failures.append(what)
+        print("FAIL:", what)
+
+
+def raises(status, fn, *args, **kw):
+    try:
+        fn(*args, **kw)
+    except granula.GranulaError as e:
+        return e.status == status and e.message != "" or (e.status == status)
+    return False
+
+
+np = None
+if granula.HAVE_NUMPY:
+    import numpy as np
+
+
+def as_list(a):
+    return a.tolist() if hasattr(a, "tolist") else [list(x) if isinstance(x, tuple) else x for x in a]
+
+
+def core():
+    expect(granula.version() == granula.VERSION_STRING, "version string matches the module's header")
+    expect(granula.lib.granula_version_number() == granula.VERSION_NUMBER, "version number")
+    for code, name in granula.STATUS_NAMES.items():
+        expect(granula.status_name(code) == name, "status name of %d" % code)
+    expect(granula.strerror(granula.E_NOMEM) == "out of memory", "strerror")
+    with granula.Context() as ctx:
+        expect(ctx.last_error() == (granula.OK, ""), "no error at start")
+        try:
+            ctx.set_threads(-5)
+            expect(False, "set_threads(-5) raises")
+        except granula.GranulaError as e:
+            expect(e.status == granula.E_INVALID, "E_INVALID status")
+            expect(e.name == "GRANULA_E_INVALID", "status name on the exception")
+            expect("granula_ctx_set_threads" in e.message and "-5" in e.message, "message from the library: " + e.message)
+        ctx.clear_error()
+        ctx.set_threads(2)
+        expect(ctx.threads == 2, "threads")
+        logged = []
+        ctx.set_log(lambda level, msg: logged.append((level, msg)), granula.LOG_DEBUG)
+        try:
+            ctx.set_threads(4096)
+        except granula.GranulaError:
+            pass
+        expect(any(lvl == granula.LOG_ERROR and "4096" in m for lvl, m in logged), "log callback got the error")
+        ctx.set_log(None)
+        inuse, peak = ctx.memory()
+        expect(peak >= inuse >= 0, "memory accounting")
+
+
+def particles():
+    with granula.Context() as ctx:
+        ps = granula.Particles(ctx)
+        mat = ps.add_material(density=2650.0, kn=1.0e5, ks=0.5e5, friction=0.5)
+        expect(ps.get_material(mat, "density") == 2650.0, "material property round trip")
+        ps.set_timestep(1e-6)
+        ps.set_gravity((0.0, 0.0, -9.81))
+        pos = [[0.002 * (i % 8), 0.002 * ((i // 8) % 8), 0.002 * (i // 64) + 1e-6 * i] for i in range(200)]
+        vel = [[0.01 * ((i * 7) % 5 - 2), 0.0, 0.003 * (i % 3)] for i in range(200)]
+        if np is not None:
+            pos, vel = np.array(pos), np.array(vel)
+        ids = ps.add(pos, 0.00101, mat, vel=vel)
+        expect(as_list(ids) == list(range(200)), "ids 0..199")
+        expect(len(ps) == 200, "count")
+        expect(as_list(ps.get("position")) == as_list(pos), "positions copied exactly")
+        expect(as_list(ps.get(granula.P_VELOCITY)) == as_list(vel), "velocities copied exactly")
+        if np is not None:
+            expect(ps.get("position").shape == (200, 3) and ps.get("radius").shape == (200,), "numpy shapes")
+        ps.step(5)
+        expect(abs(ps.measure("time") - 5e-6) < 1e-18, "time after 5 steps")
+        mom = ps.measure(granula.M_MOMENTUM)
+        expect(isinstance(mom, tuple) and len(mom) == 3, "momentum is a 3-tuple")
+        # set/get round trip on a slice
+        newv = [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]
+        ps.set("velocity", newv, first=10)
+        expect(as_list(ps.get("velocity", 10, 2)) == newv, "set/get slice")
+        cids, cdata = ps.contacts()
+        expect(len(cids) == int(ps.measure("contacts")), "contact list length")
+        expect(raises(granula.E_INVALID, ps.set_timestep, -1.0), "negative dt raises E_INVALID")
+        expect(raises(granula.E_INVALID, ps.get, "position", 190, 20), "out-of-range get raises")
+        expect(ps.critical_timestep() > 0, "critical timestep")
+
+        # output through the binding: callback bytes == saved file
+        vtk = granula.VtkWriter(ctx, compression=1)
+        data = vtk.write_particles(ps)
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "p.vtp")
+            vtk.save_particles(ps, path)
+            with open(path, "rb") as f:
+                expect(f.read() == data, "save_particles == write_particles")
+            pvd = granula.Pvd(ctx)
+            pvd.add(ps.measure("time"), "p.vtp")
+            pvd.save(os.path.join(d, "p.pvd"))
+            expect(len(pvd) == 1, "pvd entries")
+            expect(raises(granula.E_IO, vtk.save_particles, ps, os.path.join(d, "missing", "x.vtp")),
+                   "save into a missing directory raises E_IO")
+
+        class Broken:
+            def write(self, b):
+                raise OSError("disk full")
+        try:
+            vtk.write_particles(ps, Broken())
+            expect(False, "a failing stream raises")
+        except OSError as e:
+            expect("disk full" in str(e), "the stream's own exception is re-raised")
+        # closing the context closes its handles
+    expect(ps._h is None and vtk._h is None, "context close destroyed the handles")
+
+
+def library_lookup():
+    env = dict(os.environ, GRANULA_LIBRARY="/nonexistent/libgranula.so")
+    r = subprocess.run([sys.executable, "-c", "import granula"], cwd=HERE, env=env, capture_output=True, text=True)
+    expect(r.returncode != 0 and "nonexistent" in r.stderr, "GRANULA_LIBRARY is honoured")
+
+
+core()
+particles()
+if not os.environ.get("GRANULA_PY_NO_NUMPY"):
+    library_lookup()
+mode = "NumPy %s" % np.__version__ if np is not None else "no NumPy"
+if failures:
+    print("test_granula.py (%s): %d FAILED" % (mode, len(failures)))
+    sys.exit(1)
+print("test_granula.py (%s, %s): all passed" % (mode, granula.LIBRARY_PATH))
