@@ -5,6 +5,8 @@
 !   type(granula_context)          ctx%create(), ctx%destroy(), ctx%set_threads(n),
 !                                  ctx%last_error(), ctx%check(status, what)
 !   type(granula_particle_system)  ps%create(ctx), ps%destroy(), ps%set_timestep(dt), ...
+!   type(granula_vtk_writer)       w%create(ctx), w%save_particles(ps, path), ...
+!   type(granula_collection)       pvd%create(ctx), pvd%add(time, file), pvd%save(path)
 !
 ! Every wrapper is a function returning the C status (GRANULA_OK = 0), so the
 ! caller decides what a failure means; ctx%check stops the program with the
@@ -26,6 +28,48 @@ module granula
     procedure :: last_error => ctx_last_error
     procedure :: check => ctx_check
   end type granula_context
+
+  type, public :: granula_particle_system
+    type(c_ptr) :: ptr = c_null_ptr
+  contains
+    procedure :: create => ps_create
+    procedure :: destroy => ps_destroy
+    procedure :: set_timestep => ps_set_timestep
+    procedure :: set_gravity => ps_set_gravity
+    procedure :: set_contact_law => ps_set_contact_law
+    procedure :: add_material => ps_add_material
+    procedure :: set_material => ps_set_material
+    procedure :: add => ps_add
+    procedure :: set_fixed => ps_set_fixed
+    procedure :: add_wall => ps_add_wall
+    procedure :: step => ps_step
+    procedure :: count => ps_count
+    procedure :: get => ps_get
+    procedure :: set => ps_set
+    procedure :: get_ids => ps_get_ids
+    procedure :: measure => ps_measure
+    procedure :: critical_timestep => ps_critical_timestep
+  end type granula_particle_system
+
+  ! VTK XML writer (granula_vtk_*) and .pvd collection (granula_pvd_*)
+  type, public :: granula_vtk_writer
+    type(c_ptr) :: ptr = c_null_ptr
+  contains
+    procedure :: create => vtk_create
+    procedure :: destroy => vtk_destroy
+    procedure :: set_compression => vtk_set_compression
+    procedure :: save_particles => vtk_save_particles
+    procedure :: save_contacts => vtk_save_contacts
+  end type granula_vtk_writer
+
+  type, public :: granula_collection
+    type(c_ptr) :: ptr = c_null_ptr
+  contains
+    procedure :: create => pvd_create
+    procedure :: destroy => pvd_destroy
+    procedure :: add => pvd_add
+    procedure :: save => pvd_save
+  end type granula_collection
 
   interface
     function c_strlen(s) bind(C, name="strlen") result(n)
@@ -128,5 +172,214 @@ contains
       error stop 1
     end if
   end subroutine ctx_check
+
+  ! ---------------------------------------------------------------- particles
+  function ps_create(self, ctx) result(st)
+    class(granula_particle_system), intent(inout) :: self
+    type(granula_context), intent(in) :: ctx
+    integer(c_int) :: st
+    st = granula_particles_create(ctx%ptr, self%ptr)
+  end function ps_create
+
+  function ps_destroy(self) result(st)
+    class(granula_particle_system), intent(inout) :: self
+    integer(c_int) :: st
+    st = granula_particles_destroy(self%ptr)
+    if (st == GRANULA_OK) self%ptr = c_null_ptr
+  end function ps_destroy
+
+  function ps_set_timestep(self, dt) result(st)
+    class(granula_particle_system), intent(inout) :: self
+    real(c_double), intent(in) :: dt
+    integer(c_int) :: st
+    st = granula_particles_set_timestep(self%ptr, dt)
+  end function ps_set_timestep
+
+  function ps_set_gravity(self, g) result(st)
+    class(granula_particle_system), intent(inout) :: self
+    real(c_double), intent(in) :: g(3)
+    integer(c_int) :: st
+    st = granula_particles_set_gravity(self%ptr, g)
+  end function ps_set_gravity
+
+  function ps_set_contact_law(self, law) result(st)
+    class(granula_particle_system), intent(inout) :: self
+    integer, intent(in) :: law
+    integer(c_int) :: st
+    st = granula_particles_set_contact_law(self%ptr, int(law, c_int))
+  end function ps_set_contact_law
+
+  ! A new material with default values; its index is returned in mat.
+  function ps_add_material(self, mat) result(st)
+    class(granula_particle_system), intent(inout) :: self
+    integer, intent(out) :: mat
+    integer(c_int) :: st, m
+    st = granula_particles_add_material(self%ptr, m)
+    mat = int(m)
+  end function ps_add_material
+
+  function ps_set_material(self, mat, key, value) result(st)
+    class(granula_particle_system), intent(inout) :: self
+    integer, intent(in) :: mat, key
+    real(c_double), intent(in) :: value
+    integer(c_int) :: st
+    st = granula_particles_set_material(self%ptr, int(mat, c_int), int(key, c_int), value)
+  end function ps_set_material
+
+  ! Add n particles: pos(3, n), radius(n), mat(n); vel(3, n) and ids(n) optional.
+  function ps_add(self, n, pos, radius, mat, vel, ids) result(st)
+    class(granula_particle_system), intent(inout) :: self
+    integer, intent(in) :: n
+    real(c_double), intent(in) :: pos(*), radius(*)
+    integer(c_int), intent(in) :: mat(*)
+    real(c_double), intent(in), optional :: vel(*)
+    integer(c_int64_t), intent(out), optional :: ids(*)
+    integer(c_int) :: st
+    st = granula_particles_add(self%ptr, int(n, c_size_t), pos, vel, radius, mat, ids)
+  end function ps_add
+
+  function ps_set_fixed(self, n, ids, fixed) result(st)
+    class(granula_particle_system), intent(inout) :: self
+    integer, intent(in) :: n
+    integer(c_int64_t), intent(in) :: ids(*)
+    logical, intent(in) :: fixed
+    integer(c_int) :: st
+    st = granula_particles_set_fixed(self%ptr, int(n, c_size_t), ids, merge(1_c_int, 0_c_int, fixed))
+  end function ps_set_fixed
+
+  function ps_add_wall(self, point, normal, mat, wall) result(st)
+    class(granula_particle_system), intent(inout) :: self
+    real(c_double), intent(in) :: point(3), normal(3)
+    integer, intent(in) :: mat
+    integer, intent(out) :: wall
+    integer(c_int) :: st, w
+    st = granula_particles_add_wall(self%ptr, point, normal, int(mat, c_int), w)
+    wall = int(w)
+  end function ps_add_wall
+
+  function ps_step(self, nsteps) result(st)
+    class(granula_particle_system), intent(inout) :: self
+    integer, intent(in) :: nsteps
+    integer(c_int) :: st
+    st = granula_particles_step(self%ptr, int(nsteps, c_int64_t))
+  end function ps_step
+
+  function ps_count(self, n) result(st)
+    class(granula_particle_system), intent(in) :: self
+    integer, intent(out) :: n
+    integer(c_int) :: st
+    integer(c_int64_t) :: n64
+    st = granula_particles_count(self%ptr, n64)
+    n = int(n64)
+  end function ps_count
+
+  ! Copy field (GRANULA_P_*) of particles first .. first+count-1 (0-based
+  ! ranks in ascending id order) into out, e.g. out(3, count).
+  function ps_get(self, field, first, count, out) result(st)
+    class(granula_particle_system), intent(in) :: self
+    integer, intent(in) :: field, first, count
+    real(c_double), intent(out) :: out(*)
+    integer(c_int) :: st
+    st = granula_particles_get(self%ptr, int(field, c_int), int(first, c_int64_t), int(count, c_int64_t), out)
+  end function ps_get
+
+  function ps_set(self, field, first, count, in) result(st)
+    class(granula_particle_system), intent(inout) :: self
+    integer, intent(in) :: field, first, count
+    real(c_double), intent(in) :: in(*)
+    integer(c_int) :: st
+    st = granula_particles_set(self%ptr, int(field, c_int), int(first, c_int64_t), int(count, c_int64_t), in)
+  end function ps_set
+
+  function ps_get_ids(self, first, count, ids) result(st)
+    class(granula_particle_system), intent(in) :: self
+    integer, intent(in) :: first, count
+    integer(c_int64_t), intent(out) :: ids(*)
+    integer(c_int) :: st
+    st = granula_particles_get_ids(self%ptr, int(first, c_int64_t), int(count, c_int64_t), ids)
+  end function ps_get_ids
+
+  ! A measure GRANULA_M_*; out(1), or out(3) for the momentum.
+  function ps_measure(self, quantity, out) result(st)
+    class(granula_particle_system), intent(in) :: self
+    integer, intent(in) :: quantity
+    real(c_double), intent(out) :: out(*)
+    integer(c_int) :: st
+    st = granula_particles_measure(self%ptr, int(quantity, c_int), out)
+  end function ps_measure
+
+  function ps_critical_timestep(self, dt) result(st)
+    class(granula_particle_system), intent(in) :: self
+    real(c_double), intent(out) :: dt
+    integer(c_int) :: st
+    st = granula_particles_critical_timestep(self%ptr, dt)
+  end function ps_critical_timestep
+
+  ! ---------------------------------------------------------------- output
+  function vtk_create(self, ctx) result(st)
+    class(granula_vtk_writer), intent(inout) :: self
+    type(granula_context), intent(in) :: ctx
+    integer(c_int) :: st
+    st = granula_vtk_create(ctx%ptr, self%ptr)
+  end function vtk_create
+
+  function vtk_destroy(self) result(st)
+    class(granula_vtk_writer), intent(inout) :: self
+    integer(c_int) :: st
+    st = granula_vtk_destroy(self%ptr)
+    if (st == GRANULA_OK) self%ptr = c_null_ptr
+  end function vtk_destroy
+
+  function vtk_set_compression(self, level) result(st)
+    class(granula_vtk_writer), intent(inout) :: self
+    integer, intent(in) :: level
+    integer(c_int) :: st
+    st = granula_vtk_set_compression(self%ptr, int(level, c_int))
+  end function vtk_set_compression
+
+  function vtk_save_particles(self, ps, path) result(st)
+    class(granula_vtk_writer), intent(inout) :: self
+    type(granula_particle_system), intent(in) :: ps
+    character(len=*), intent(in) :: path
+    integer(c_int) :: st
+    st = granula_vtk_save_particles(self%ptr, ps%ptr, granula_c_string(path))
+  end function vtk_save_particles
+
+  function vtk_save_contacts(self, ps, path) result(st)
+    class(granula_vtk_writer), intent(inout) :: self
+    type(granula_particle_system), intent(in) :: ps
+    character(len=*), intent(in) :: path
+    integer(c_int) :: st
+    st = granula_vtk_save_contacts(self%ptr, ps%ptr, granula_c_string(path))
+  end function vtk_save_contacts
+
+  function pvd_create(self, ctx) result(st)
+    class(granula_collection), intent(inout) :: self
+    type(granula_context), intent(in) :: ctx
+    integer(c_int) :: st
+    st = granula_pvd_create(ctx%ptr, self%ptr)
+  end function pvd_create
+
+  function pvd_destroy(self) result(st)
+    class(granula_collection), intent(inout) :: self
+    integer(c_int) :: st
+    st = granula_pvd_destroy(self%ptr)
+    if (st == GRANULA_OK) self%ptr = c_null_ptr
+  end function pvd_destroy
+
+  function pvd_add(self, time, file) result(st)
+    class(granula_collection), intent(inout) :: self
+    real(c_double), intent(in) :: time
+    character(len=*), intent(in) :: file
+    integer(c_int) :: st
+    st = granula_pvd_add(self%ptr, time, granula_c_string(file))
+  end function pvd_add
+
+  function pvd_save(self, path) result(st)
+    class(granula_collection), intent(in) :: self
+    character(len=*), intent(in) :: path
+    integer(c_int) :: st
+    st = granula_pvd_save(self%ptr, granula_c_string(path))
+  end function pvd_save
 
 end module granula
