@@ -506,6 +506,14 @@ GRANULA_API int granula_vtk_write_contacts(granula_vtk *vtk, const granula_parti
                                            void *user);
 GRANULA_API int granula_vtk_save_contacts(granula_vtk *vtk, const granula_particles *ps, const char *path);
 
+/* The fluid grid as ImageData (.vti): WholeExtent 0..n per axis, Origin =
+ * lo, Spacing = the cell sizes (granula_grid_get_geometry); cell data, x
+ * fastest: "velocity" (3), "pressure", "porosity", and with the k-epsilon
+ * model "k", "epsilon", "nu_t" (Float64).  Excess pore pressure is not
+ * written (the grid does not expose its hydrostatic reference). */
+GRANULA_API int granula_vtk_write_grid(granula_vtk *vtk, const granula_grid *g, granula_write_fn write, void *user);
+GRANULA_API int granula_vtk_save_grid(granula_vtk *vtk, const granula_grid *g, const char *path);
+
 /* ---- .pvd collections (time series for ParaView) ----
  * A list of (time, file name) entries written as a ParaView collection.
  * File names are stored as given (copied); ParaView resolves relative names

@@ -318,6 +318,91 @@ START_TEST(contacts_round_trip) {
 }
 END_TEST
 
+/* ---------------------------------------------------------------- grid */
+static double attr3(const sink *s, const char *name, int k) {
+  char *text = malloc(s->len + 1);
+  memcpy(text, s->p, s->len);
+  text[s->len] = '\0';
+  char key[64];
+  snprintf(key, sizeof key, " %s=\"", name);
+  char *p = strstr(text, key);
+  ck_assert_ptr_nonnull(p);
+  p += strlen(key);
+  double v = 0.0;
+  for (int i = 0; i <= k; i++) v = strtod(p, &p);
+  free(text);
+  return v;
+}
+
+START_TEST(grid_round_trip) {
+  granula_ctx *ctx = gr_ctx();
+  const int64_t n[3] = {40, 30, 20}; /* 24000 cells: 18 blocks per vector field */
+  const double lo[3] = {-0.5, 0.0, 0.25}, hi[3] = {1.5, 0.3, 0.45};
+  granula_grid *g;
+  GR_OK(ctx, granula_grid_create(ctx, n, lo, hi, &g));
+  size_t nc = (size_t)(n[0] * n[1] * n[2]);
+  double *a = malloc(sizeof(double) * 3 * nc), *b = malloc(sizeof(double) * 3 * nc);
+  for (size_t i = 0; i < nc; i++) {
+    a[i] = 0.35 + 0.6 * (double)((i * 7919) % 1000) / 1000.0;
+    for (int k = 0; k < 3; k++) b[3 * i + k] = 0.01 * sin(0.1 * (double)i + k);
+  }
+  GR_OK(ctx, granula_grid_set(g, GRANULA_G_POROSITY, a));
+  GR_OK(ctx, granula_grid_set(g, GRANULA_G_VELOCITY, b));
+  granula_vtk *v;
+  GR_OK(ctx, granula_vtk_create(ctx, &v));
+  sink s = {0};
+  GR_OK(ctx, granula_vtk_write_grid(v, g, sink_write, &s));
+  ck_assert_ptr_nonnull(strstr((const char *)s.p, "type=\"ImageData\""));
+  ck_assert_ptr_nonnull(strstr((const char *)s.p, "WholeExtent=\"0 40 0 30 0 20\""));
+  double h[3];
+  GR_OK(ctx, granula_grid_get_geometry(g, NULL, NULL, NULL, h));
+  for (int k = 0; k < 3; k++) {
+    ck_assert(attr3(&s, "Origin", k) == lo[k]); /* %.17g reads back exactly */
+    ck_assert(attr3(&s, "Spacing", k) == h[k]);
+  }
+  static const struct {
+    int f, nc;
+    const char *name;
+  } fl[] = {{GRANULA_G_VELOCITY, 3, "velocity"}, {GRANULA_G_PRESSURE, 1, "pressure"}, {GRANULA_G_POROSITY, 1, "porosity"}};
+  for (size_t i = 0; i < 3; i++) {
+    GR_OK(ctx, granula_grid_get(g, fl[i].f, b));
+    expect_doubles(&s, NULL, fl[i].name, b, nc * (size_t)fl[i].nc);
+  }
+  ck_assert_ptr_null(strstr((const char *)s.p, "Name=\"k\"")); /* laminar: no k-epsilon arrays */
+  double t;
+  GR_OK(ctx, granula_grid_measure(g, GRANULA_GM_TIME, &t));
+  expect_doubles(&s, NULL, "TimeValue", &t, 1);
+  /* the path form writes the same bytes */
+  char path[] = "/tmp/granula_io_grid_XXXXXX";
+  int fd = mkstemp(path);
+  ck_assert_int_ge(fd, 0);
+  close(fd);
+  GR_OK(ctx, granula_vtk_save_grid(v, g, path));
+  FILE *fp = fopen(path, "rb");
+  sink f = {0};
+  unsigned char buf[65536];
+  size_t r;
+  while ((r = fread(buf, 1, sizeof buf, fp)) > 0) sink_write(&f, buf, r);
+  fclose(fp);
+  remove(path);
+  ck_assert_uint_eq(f.len, s.len);
+  ck_assert_int_eq(memcmp(f.p, s.p, s.len), 0);
+  ck_assert_int_eq(granula_vtk_write_grid(v, NULL, sink_write, &s), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_vtk_write_grid(v, g, NULL, NULL), GRANULA_E_INVALID);
+  sink bad = {0};
+  bad.fail_at = 2;
+  ck_assert_int_eq(granula_vtk_write_grid(v, g, sink_write, &bad), GRANULA_E_IO);
+  sink_free(&bad);
+  sink_free(&s);
+  sink_free(&f);
+  free(a);
+  free(b);
+  granula_vtk_destroy(v);
+  granula_grid_destroy(g);
+  GR_OK(ctx, granula_ctx_destroy(ctx));
+}
+END_TEST
+
 /* ---------------------------------------------------------------- pvd */
 START_TEST(pvd_collection) {
   granula_ctx *ctx = gr_ctx();
@@ -538,6 +623,7 @@ Suite *granula_suite_io(void) {
   tcase_add_test(tc, save_to_path);
   tcase_add_test(tc, error_paths);
   tcase_add_test(tc, alloc_failures);
+  tcase_add_test(tc, grid_round_trip);
   suite_add_tcase(s, tc);
   TCase *tp = tcase_create("pvd");
   tcase_add_test(tp, pvd_collection);

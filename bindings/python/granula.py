@@ -124,10 +124,21 @@ GM_KINETIC_ENERGY = 5
 GM_PRESSURE_ITERS = 6
 GM_MOMENTUM = 7
 GM_MASS = 8
+GM_PRESSURE_RESIDUAL = 9
+GM_MOMENTUM_ITERS = 10
+GP_PISO_CORRECTORS = 1
+GP_PRESSURE_RTOL = 2
+GP_PRESSURE_MAXITER = 3
+GP_MOMENTUM_RTOL = 4
+GP_MOMENTUM_MAXITER = 5
+GP_COURANT_MAX = 6
+GP_CONVECTION = 7
+CONV_UPWIND = 1
+CONV_VAN_LEER = 2
 PARTICLE_FIELD_COMPONENTS = {P_POSITION: 3, P_VELOCITY: 3, P_OMEGA: 3, P_FORCE: 3, P_TORQUE: 3, P_RADIUS: 1, P_MASS: 1, P_MATERIAL: 1, P_FIXED: 1, P_EXTERNAL_FORCE: 3, P_DRAG_COEFF: 1, P_DRAG_VELOCITY: 3, P_FLUID_FORCE: 3, P_COORDINATION: 1}
 PARTICLE_MEASURE_COMPONENTS = {M_TIME: 1, M_STEP: 1, M_KINETIC_TRANSLATIONAL: 1, M_KINETIC_ROTATIONAL: 1, M_POTENTIAL: 1, M_ELASTIC: 1, M_DISSIPATED: 1, M_MOMENTUM: 3, M_CONTACTS: 1, M_COORDINATION: 1, M_LOST: 1, M_EXTERNAL_WORK: 1, M_REBUILDS: 1, M_TIMING: 3, M_NEIGHBOR_PAIRS: 1}
 GRID_FIELD_COMPONENTS = {G_VELOCITY: 3, G_PRESSURE: 1, G_POROSITY: 1, G_SOURCE: 3, G_EXCHANGE: 1, G_K: 1, G_EPSILON: 1, G_NU_T: 1}
-GRID_MEASURE_COMPONENTS = {GM_TIME: 1, GM_STEP: 1, GM_COURANT: 1, GM_DIVERGENCE: 1, GM_KINETIC_ENERGY: 1, GM_PRESSURE_ITERS: 1, GM_MOMENTUM: 3, GM_MASS: 1}
+GRID_MEASURE_COMPONENTS = {GM_TIME: 1, GM_STEP: 1, GM_COURANT: 1, GM_DIVERGENCE: 1, GM_KINETIC_ENERGY: 1, GM_PRESSURE_ITERS: 1, GM_MOMENTUM: 3, GM_MASS: 1, GM_PRESSURE_RESIDUAL: 1, GM_MOMENTUM_ITERS: 1}
 _PROTOTYPES = {
     'granula_version_number': ('int', ()),
     'granula_version_string': ('s', ()),
@@ -174,10 +185,14 @@ _PROTOTYPES = {
     'granula_grid_set_bc': ('int', ('h', 'int', 'int', 'double*', )),
     'granula_grid_set_turbulence': ('int', ('h', 'int', )),
     'granula_grid_set_timestep': ('int', ('h', 'double', )),
+    'granula_grid_set_param': ('int', ('h', 'int', 'double', )),
+    'granula_grid_get_param': ('int', ('h', 'int', 'double*', )),
     'granula_grid_step': ('int', ('h', 'int64', )),
     'granula_grid_get': ('int', ('h', 'int', 'double*', )),
     'granula_grid_set': ('int', ('h', 'int', 'double*', )),
     'granula_grid_measure': ('int', ('h', 'int', 'double*', )),
+    'granula_grid_get_geometry': ('int', ('h', 'int64*', 'double*', 'double*', 'double*', )),
+    'granula_grid_boundary_flux': ('int', ('h', 'int', 'double*', )),
     'granula_vtk_create': ('int', ('h', 'hp', )),
     'granula_vtk_destroy': ('int', ('h', )),
     'granula_vtk_set_compression': ('int', ('h', 'int', )),
@@ -185,6 +200,8 @@ _PROTOTYPES = {
     'granula_vtk_save_particles': ('int', ('h', 'h', 's', )),
     'granula_vtk_write_contacts': ('int', ('h', 'h', 'fn', 'vp', )),
     'granula_vtk_save_contacts': ('int', ('h', 'h', 's', )),
+    'granula_vtk_write_grid': ('int', ('h', 'h', 'fn', 'vp', )),
+    'granula_vtk_save_grid': ('int', ('h', 'h', 's', )),
     'granula_pvd_create': ('int', ('h', 'hp', )),
     'granula_pvd_destroy': ('int', ('h', )),
     'granula_pvd_add': ('int', ('h', 'double', 's', )),
@@ -620,9 +637,83 @@ class Particles(_Handle):
         return dt.value
 
 
+# ---------------------------------------------------------------- grid
+class Grid(_Handle):
+    """The fluid grid (granula_grid_*): n cells per axis covering [lo, hi]."""
+
+    _destroy = staticmethod(lambda h: lib.granula_grid_destroy(h))
+
+    def __init__(self, ctx, n, lo, hi):
+        if ctx._h is None:
+            raise ValueError("context is closed")
+        self.ctx = ctx
+        p = ctypes.c_void_p()
+        nn = (ctypes.c_int64 * 3)(*[int(x) for x in n])
+        ctx.check(lib.granula_grid_create(ctx._h, nn, _vec3(lo, "lo"), _vec3(hi, "hi"), ctypes.byref(p)))
+        self._h = p.value
+        ctx._children.append(self)
+
+    def geometry(self):
+        """(n, lo, hi, h): cells per axis, box corners, cell sizes."""
+        n = (ctypes.c_int64 * 3)()
+        lo, hi, h = (ctypes.c_double * 3)(), (ctypes.c_double * 3)(), (ctypes.c_double * 3)()
+        self._check(lib.granula_grid_get_geometry(self._h, n, lo, hi, h))
+        return tuple(n), tuple(lo), tuple(hi), tuple(h)
+
+    @property
+    def ncells(self):
+        n = self.geometry()[0]
+        return n[0] * n[1] * n[2]
+
+    def set_fluid(self, density, viscosity):
+        self._check(lib.granula_grid_set_fluid(self._h, float(density), float(viscosity)))
+
+    def set_gravity(self, g):
+        self._check(lib.granula_grid_set_gravity(self._h, _vec3(g, "gravity")))
+
+    def set_bc(self, face, bc_type, value=None):
+        self._check(lib.granula_grid_set_bc(self._h, int(face), int(bc_type),
+                                            None if value is None else _vec3(value, "value")))
+
+    def set_turbulence(self, model):
+        self._check(lib.granula_grid_set_turbulence(self._h, int(model)))
+
+    def set_timestep(self, dt):
+        self._check(lib.granula_grid_set_timestep(self._h, float(dt)))
+
+    def step(self, nsteps=1):
+        self._check(lib.granula_grid_step(self._h, int(nsteps)))
+
+    @staticmethod
+    def _field(field):
+        if isinstance(field, str):
+            field = globals()["G_" + field.upper()]
+        return int(field), GRID_FIELD_COMPONENTS.get(int(field), 1)
+
+    def get(self, field):
+        """A whole cell field (x fastest): (ncells, 3) or (ncells,)."""
+        field, ncomp = self._field(field)
+        ptr, res = _out_doubles(self.ncells, ncomp)
+        self._check(lib.granula_grid_get(self._h, field, ptr))
+        return res()
+
+    def set(self, field, values):
+        field, ncomp = self._field(field)
+        buf, ptr, total = _doubles(values, self.ncells * ncomp, "values")
+        self._check(lib.granula_grid_set(self._h, field, ptr))
+
+    def measure(self, quantity):
+        if isinstance(quantity, str):
+            quantity = globals()["GM_" + quantity.upper()]
+        ncomp = GRID_MEASURE_COMPONENTS.get(int(quantity), 1)
+        out = (ctypes.c_double * max(ncomp, 3))()
+        self._check(lib.granula_grid_measure(self._h, int(quantity), out))
+        return out[0] if ncomp == 1 else tuple(out[:ncomp])
+
+
 # ---------------------------------------------------------------- output
 class VtkWriter(_Handle):
-    """VTK XML writer (granula_vtk_*): .vtp particles and contacts."""
+    """VTK XML writer (granula_vtk_*): .vtp particles and contacts, .vti grid."""
 
     _destroy = staticmethod(lambda h: lib.granula_vtk_destroy(h))
 
@@ -648,6 +739,13 @@ class VtkWriter(_Handle):
     def write_contacts(self, ps, stream=None):
         s = _Sink(stream)
         return s.finish(self.ctx, lib.granula_vtk_write_contacts(self._h, ps._h, s.ptr(), None))
+
+    def save_grid(self, grid, path):
+        self._check(lib.granula_vtk_save_grid(self._h, grid._h, os.fsencode(path)))
+
+    def write_grid(self, grid, stream=None):
+        s = _Sink(stream)
+        return s.finish(self.ctx, lib.granula_vtk_write_grid(self._h, grid._h, s.ptr(), None))
 
 
 class Pvd(_Handle):

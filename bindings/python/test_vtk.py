@@ -121,18 +121,29 @@ def check_grid(ctx, vtk, d):
     rng = np.random.default_rng(3)
     g.set("porosity", 0.4 + 0.5 * rng.random(ncell))
     g.set("velocity", rng.random((ncell, 3)) - 0.5)
+    g.set_gravity((0.0, 0.0, -9.81))
+    g.set_timestep(1e-3)
+    g.step(2)  # a projected velocity and a hydrostatic-plus-dynamic pressure
     for turbulent in (False, True):
         if turbulent:
-            g.set_turbulence(granula.TURB_K_EPSILON)
+            try:
+                g.set_turbulence(granula.TURB_K_EPSILON)
+            except granula.GranulaError as e:
+                if e.status != granula.E_UNSUPPORTED:
+                    raise
+                print("grid: k-epsilon not in this library, turbulent fields skipped")
+                break
         path = os.path.join(d, "g%d.vti" % turbulent)
         vtk.save_grid(g, path)
         out = read(vtkXMLImageDataReader, path)
+        n, lo, hi, h = g.geometry()
         expect(list(out.GetDimensions()) == [6, 5, 4], "grid: point dimensions")
-        same(np.array(out.GetOrigin()), np.array([0.0, -1.0, 0.5]), "grid origin")
-        same(np.array(out.GetSpacing()), np.array([0.2, 0.5, 0.5]), "grid spacing")
+        same(np.array(out.GetOrigin()), np.array(lo), "grid origin")
+        same(np.array(out.GetSpacing()), np.array(h), "grid spacing")
         cd = out.GetCellData()
         for name in ("velocity", "pressure", "porosity"):
             same(arr(cd, name), g.get(name), "grid " + name)
+        expect(np.ptp(arr(cd, "pressure")) > 0, "grid: the pressure field is not trivial")
         if turbulent:
             for name, f in (("k", "k"), ("epsilon", "epsilon"), ("nu_t", "nu_t")):
                 same(arr(cd, name), g.get(f), "grid " + name)
