@@ -5,6 +5,7 @@
 !   type(granula_context)          ctx%create(), ctx%destroy(), ctx%set_threads(n),
 !                                  ctx%last_error(), ctx%check(status, what)
 !   type(granula_particle_system)  ps%create(ctx), ps%destroy(), ps%set_timestep(dt), ...
+!   type(granula_fluid_grid)       g%create(ctx, n, lo, hi), g%get(field, out), ...
 !   type(granula_vtk_writer)       w%create(ctx), w%save_particles(ps, path), ...
 !   type(granula_collection)       pvd%create(ctx), pvd%add(time, file), pvd%save(path)
 !
@@ -51,6 +52,21 @@ module granula
     procedure :: critical_timestep => ps_critical_timestep
   end type granula_particle_system
 
+  type, public :: granula_fluid_grid
+    type(c_ptr) :: ptr = c_null_ptr
+  contains
+    procedure :: create => grid_create
+    procedure :: destroy => grid_destroy
+    procedure :: set_fluid => grid_set_fluid
+    procedure :: set_gravity => grid_set_gravity
+    procedure :: set_bc => grid_set_bc
+    procedure :: set_timestep => grid_set_timestep
+    procedure :: step => grid_step
+    procedure :: get => grid_get
+    procedure :: set => grid_set
+    procedure :: measure => grid_measure
+  end type granula_fluid_grid
+
   ! VTK XML writer (granula_vtk_*) and .pvd collection (granula_pvd_*)
   type, public :: granula_vtk_writer
     type(c_ptr) :: ptr = c_null_ptr
@@ -60,6 +76,7 @@ module granula
     procedure :: set_compression => vtk_set_compression
     procedure :: save_particles => vtk_save_particles
     procedure :: save_contacts => vtk_save_contacts
+    procedure :: save_grid => vtk_save_grid
   end type granula_vtk_writer
 
   type, public :: granula_collection
@@ -315,6 +332,86 @@ contains
     st = granula_particles_critical_timestep(self%ptr, dt)
   end function ps_critical_timestep
 
+  ! ---------------------------------------------------------------- grid
+  ! A grid of n(1) x n(2) x n(3) cells covering the box [lo, hi].
+  function grid_create(self, ctx, n, lo, hi) result(st)
+    class(granula_fluid_grid), intent(inout) :: self
+    type(granula_context), intent(in) :: ctx
+    integer, intent(in) :: n(3)
+    real(c_double), intent(in) :: lo(3), hi(3)
+    integer(c_int) :: st
+    st = granula_grid_create(ctx%ptr, int(n, c_int64_t), lo, hi, self%ptr)
+  end function grid_create
+
+  function grid_destroy(self) result(st)
+    class(granula_fluid_grid), intent(inout) :: self
+    integer(c_int) :: st
+    st = granula_grid_destroy(self%ptr)
+    if (st == GRANULA_OK) self%ptr = c_null_ptr
+  end function grid_destroy
+
+  function grid_set_fluid(self, density, viscosity) result(st)
+    class(granula_fluid_grid), intent(inout) :: self
+    real(c_double), intent(in) :: density, viscosity
+    integer(c_int) :: st
+    st = granula_grid_set_fluid(self%ptr, density, viscosity)
+  end function grid_set_fluid
+
+  function grid_set_gravity(self, g) result(st)
+    class(granula_fluid_grid), intent(inout) :: self
+    real(c_double), intent(in) :: g(3)
+    integer(c_int) :: st
+    st = granula_grid_set_gravity(self%ptr, g)
+  end function grid_set_gravity
+
+  ! face 0..5 = x-, x+, y-, y+, z-, z+; value(3) optional.
+  function grid_set_bc(self, face, bc_type, value) result(st)
+    class(granula_fluid_grid), intent(inout) :: self
+    integer, intent(in) :: face, bc_type
+    real(c_double), intent(in), optional :: value(3)
+    integer(c_int) :: st
+    st = granula_grid_set_bc(self%ptr, int(face, c_int), int(bc_type, c_int), value)
+  end function grid_set_bc
+
+  function grid_set_timestep(self, dt) result(st)
+    class(granula_fluid_grid), intent(inout) :: self
+    real(c_double), intent(in) :: dt
+    integer(c_int) :: st
+    st = granula_grid_set_timestep(self%ptr, dt)
+  end function grid_set_timestep
+
+  function grid_step(self, nsteps) result(st)
+    class(granula_fluid_grid), intent(inout) :: self
+    integer, intent(in) :: nsteps
+    integer(c_int) :: st
+    st = granula_grid_step(self%ptr, int(nsteps, c_int64_t))
+  end function grid_step
+
+  ! A whole cell field GRANULA_G_* (x fastest), e.g. out(3, ncells).
+  function grid_get(self, field, out) result(st)
+    class(granula_fluid_grid), intent(in) :: self
+    integer, intent(in) :: field
+    real(c_double), intent(out) :: out(*)
+    integer(c_int) :: st
+    st = granula_grid_get(self%ptr, int(field, c_int), out)
+  end function grid_get
+
+  function grid_set(self, field, in) result(st)
+    class(granula_fluid_grid), intent(inout) :: self
+    integer, intent(in) :: field
+    real(c_double), intent(in) :: in(*)
+    integer(c_int) :: st
+    st = granula_grid_set(self%ptr, int(field, c_int), in)
+  end function grid_set
+
+  function grid_measure(self, quantity, out) result(st)
+    class(granula_fluid_grid), intent(in) :: self
+    integer, intent(in) :: quantity
+    real(c_double), intent(out) :: out(*)
+    integer(c_int) :: st
+    st = granula_grid_measure(self%ptr, int(quantity, c_int), out)
+  end function grid_measure
+
   ! ---------------------------------------------------------------- output
   function vtk_create(self, ctx) result(st)
     class(granula_vtk_writer), intent(inout) :: self
@@ -352,6 +449,14 @@ contains
     integer(c_int) :: st
     st = granula_vtk_save_contacts(self%ptr, ps%ptr, granula_c_string(path))
   end function vtk_save_contacts
+
+  function vtk_save_grid(self, grid, path) result(st)
+    class(granula_vtk_writer), intent(inout) :: self
+    type(granula_fluid_grid), intent(in) :: grid
+    character(len=*), intent(in) :: path
+    integer(c_int) :: st
+    st = granula_vtk_save_grid(self%ptr, grid%ptr, granula_c_string(path))
+  end function vtk_save_grid
 
   function pvd_create(self, ctx) result(st)
     class(granula_collection), intent(inout) :: self

@@ -37,6 +37,30 @@ program test_granula
   ! an absent optional argument passes NULL, which the C side refuses
   call expect(granula_ctx_get_threads(ctx%ptr) == GRANULA_E_INVALID, "NULL output refused")
 
+  ! the grid and its VTK output through the wrapper (values are compared in
+  ! the C suite io and with VTK's reader in test_vtk.py; here: the calls work)
+  block
+    type(granula_fluid_grid) :: grid
+    type(granula_vtk_writer) :: vtk
+    real(c_double) :: por(4 * 3 * 2), back(4 * 3 * 2)
+    logical :: there
+    integer :: i
+    call ctx%check(grid%create(ctx, [4, 3, 2], [0d0, 0d0, 0d0], [1d0, 0.75d0, 0.5d0]), "grid create")
+    por = [(0.4d0 + 0.01d0 * i, i = 1, size(por))]
+    call ctx%check(grid%set(GRANULA_G_POROSITY, por), "grid set")
+    call ctx%check(grid%get(GRANULA_G_POROSITY, back), "grid get")
+    call expect(all(transfer(back, 0_c_int64_t, size(back)) == transfer(por, 0_c_int64_t, size(por))), &
+                "porosity round trip through the binding")
+    call ctx%check(vtk%create(ctx), "vtk create")
+    call ctx%check(vtk%save_grid(grid, "test_granula_grid.vti"), "save_grid")
+    inquire (file="test_granula_grid.vti", exist=there)
+    call expect(there, "the .vti file was written")
+    call expect(vtk%save_grid(grid, "no/such/dir/x.vti") == GRANULA_E_IO, "a bad path gives E_IO")
+    call expect(index(ctx%last_error(), "no/such/dir") > 0, "the message names the path")
+    call ctx%check(vtk%destroy(), "vtk destroy")
+    call ctx%check(grid%destroy(), "grid destroy")
+  end block
+
   call ctx%check(ctx%destroy(), "destroy")
   call expect(.not. c_associated(ctx%ptr), "destroyed")
 
