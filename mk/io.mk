@@ -8,3 +8,9 @@ test-vtk: $(B)/stage/.stamp
 	$(PYTHON3) bindings/python/test_vtk.py
 
 EXTRA_CHECKS += test-vtk
+
+# The picture of docs/paraview.md, from a real run (not part of make check:
+# needs an X server; on a headless machine apt-get install xvfb xauth).
+.PHONY: docs-screenshot
+docs-screenshot: $(B)/stage/.stamp
+	xvfb-run -a $(PYTHON3) bindings/python/render_demo.py $(B)/demo-pile docs/paraview-force-chains.png
