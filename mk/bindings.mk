@@ -45,8 +45,17 @@ $(FDIR)/%: bindings/fortran/%.f90 $(FMODS) $(B)/stage/.stamp
 	$(GFORTRAN) $(FFLAGS_GR) -I$(FDIR) $< $(FMODS) -o $@ \
 	  $$($(FSTAGE) --libs granula) -Wl,-rpath,$(CURDIR)/$(B)/stage/lib
 
-test-fortran: $(FPROGS)
-	@for p in $(FPROGS); do echo "== $$p"; (cd $(FDIR) && $(CURDIR)/$$p) || exit 1; done
+# the program of docs/fortran.md, extracted so that the page stays correct
+$(FDIR)/doc_fortran.f90: docs/fortran.md
+	@mkdir -p $(FDIR)
+	awk '/^```fortran$$/ {on=1; next} /^```/ {on=0} on' $< > $@
+
+$(FDIR)/doc_fortran: $(FDIR)/doc_fortran.f90 $(FMODS) $(B)/stage/.stamp
+	$(GFORTRAN) $(FFLAGS_GR) -I$(FDIR) $< $(FMODS) -o $@ \
+	  $$($(FSTAGE) --libs granula) -Wl,-rpath,$(CURDIR)/$(B)/stage/lib
+
+test-fortran: $(FPROGS) $(FDIR)/doc_fortran
+	@for p in $(FPROGS) $(FDIR)/doc_fortran; do echo "== $$p"; (cd $(FDIR) && $(CURDIR)/$$p) || exit 1; done
 
 EXTRA_CHECKS += test-fortran
 

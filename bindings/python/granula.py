@@ -282,6 +282,14 @@ def status_name(status):
 
 
 # ---------------------------------------------------------------- arrays
+def _flatten(values):
+    for v in values:
+        if hasattr(v, "__iter__") and not isinstance(v, (str, bytes)):
+            yield from _flatten(v)
+        else:
+            yield v
+
+
 def _doubles(values, n_expected=None, what="values"):
     """(buffer to keep alive, double pointer, number of doubles) for values."""
     if _np is not None:
@@ -289,12 +297,7 @@ def _doubles(values, n_expected=None, what="values"):
         if n_expected is not None and a.size != n_expected:
             raise ValueError("%s: %d numbers given, %d expected" % (what, a.size, n_expected))
         return a, a.ctypes.data_as(ctypes.POINTER(ctypes.c_double)), a.size
-    flat = []
-    for v in values:
-        if isinstance(v, (list, tuple)):
-            flat.extend(float(x) for x in v)
-        else:
-            flat.append(float(v))
+    flat = [float(x) for x in _flatten(values)]
     if n_expected is not None and len(flat) != n_expected:
         raise ValueError("%s: %d numbers given, %d expected" % (what, len(flat), n_expected))
     buf = (ctypes.c_double * max(len(flat), 1))(*flat)
@@ -302,7 +305,7 @@ def _doubles(values, n_expected=None, what="values"):
 
 
 def _ints(values, ctype):
-    vals = [int(v) for v in (values.ravel().tolist() if hasattr(values, "ravel") else values)]
+    vals = [int(v) for v in _flatten(values)]
     buf = (ctype * max(len(vals), 1))(*vals)
     return buf, len(vals)
 

@@ -8,7 +8,10 @@ exceptions with the library's message, the log callback, and the particle
 and output wrappers (values compared bit for bit with the C getters: the
 binding copies, it computes nothing).
 """
+import contextlib
+import io
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -138,8 +141,32 @@ def library_lookup():
     expect(r.returncode != 0 and "nonexistent" in r.stderr, "GRANULA_LIBRARY is honoured")
 
 
+def docs_examples():
+    """Run the ```python blocks of docs/python.md, in order, in one namespace."""
+    doc = os.path.join(HERE, "..", "..", "docs", "python.md")
+    with open(doc, encoding="utf-8") as f:
+        text = f.read()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    expect(len(blocks) >= 2, "docs/python.md has examples")
+    cwd = os.getcwd()
+    with tempfile.TemporaryDirectory() as d:
+        os.chdir(d)
+        try:
+            ns = {}
+            for k, b in enumerate(blocks):
+                try:
+                    with contextlib.redirect_stdout(io.StringIO()):
+                        exec(compile(b, "docs/python.md block %d" % (k + 1), "exec"), ns)
+                except Exception as e:  # noqa: BLE001 -- reported as a failure
+                    expect(False, "docs/python.md block %d raised %r" % (k + 1, e))
+            expect(os.path.exists("frame_0001.vtp"), "the docs example wrote its frame")
+        finally:
+            os.chdir(cwd)
+
+
 core()
 particles()
+docs_examples()
 if not os.environ.get("GRANULA_PY_NO_NUMPY"):
     library_lookup()
 mode = "NumPy %s" % np.__version__ if np is not None else "no NumPy"
