@@ -42,6 +42,10 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
   const double *restrict hrin = ROLL ? ps->hr[c] : NULL;
   double *restrict hrout = ROLL ? ps->hr[nx_] : NULL;
   double *restrict re = ps->react[nx_];
+  const double *restrict hdin = DAMP ? ps->hd[c] : NULL;
+  double *restrict hdout = DAMP ? ps->hd[nx_] : NULL;
+  const double *restrict whdin = ps->whd[c];
+  double *restrict whdout = ps->whd[nx_];
   double *restrict fown = ps->fown, *restrict town = ps->town, *restrict dstep = ps->dstep, *restrict wstep = ps->wstep;
   const int64_t *restrict wf = ps->wfirst;
   const int32_t *restrict wj = ps->wj;
@@ -98,12 +102,12 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
       const double srd = sqrt(ri * rj / rsum * delta);
       const double Sn = 2.0 * p->estar * srd, St = 8.0 * p->gstar * srd;
       const double fne = (2.0 / 3.0) * Sn * delta;
-      double fn = fne, sm = 0;
+      double fn = fne, sm = 0, cnv = 0;
       if (DAMP) {
         sm = 1.8257418583505538 * sqrt(1.0 / (mi + minv[j])); /* 2 sqrt(5/6) sqrt(m*) */
         const double cn = p->zn * sm * sqrt(Sn);
         fn -= cn * vn;
-        diss += cn * vn * vn * dt;
+        cnv = cn * vn;
       }
       /* Eq. 3.4: incremental tangential spring, history rotated into the tangent plane */
       double sx = 0, sy = 0, sz = 0;
@@ -124,7 +128,19 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
         ftx -= ct * vtx;
         fty -= ct * vty;
         ftz -= ct * vtz;
-        diss += ct * (vtx * vtx + vty * vty + vtz * vtz) * dt;
+        /* damping work, trapezoidal in time (second order like the integrator):
+         * D = -1/2 (F_d,old + F_d,new) . v_c dt */
+        const double dfx = -cnv * nx - ct * vtx, dfy = -cnv * ny - ct * vty, dfz = -cnv * nz - ct * vtz;
+        double ox = 0, oy = 0, oz = 0;
+        if (tin[k]) {
+          ox = hdin[3 * k];
+          oy = hdin[3 * k + 1];
+          oz = hdin[3 * k + 2];
+        }
+        diss -= 0.5 * dt * ((ox + dfx) * (vn * nx + vtx) + (oy + dfy) * (vn * ny + vty) + (oz + dfz) * (vn * nz + vtz));
+        hdout[3 * k] = dfx;
+        hdout[3 * k + 1] = dfy;
+        hdout[3 * k + 2] = dfz;
       }
       /* Coulomb cap */
       const double cap = p->mu * fne;
@@ -214,12 +230,12 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
       const double srd = sqrt(ri * delta);
       const double Sn = 2.0 * p->estar * srd, St = 8.0 * p->gstar * srd;
       const double fne = (2.0 / 3.0) * Sn * delta;
-      double fn = fne, sm = 0;
+      double fn = fne, sm = 0, cnv = 0;
       if (DAMP) {
         sm = mi > 0 ? 1.8257418583505538 * sqrt(1.0 / mi) : 0.0;
         const double cn = p->zn * sm * sqrt(Sn);
         fn -= cn * vn;
-        diss += cn * vn * vn * dt;
+        cnv = cn * vn;
       }
       double sx = 0, sy = 0, sz = 0;
       if (wtin[k]) {
@@ -239,7 +255,19 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
         ftx -= ct * vtx;
         fty -= ct * vty;
         ftz -= ct * vtz;
-        diss += ct * (vtx * vtx + vty * vty + vtz * vtz) * dt;
+        /* damping work, trapezoidal in time (second order like the integrator):
+         * D = -1/2 (F_d,old + F_d,new) . v_c dt */
+        const double dfx = -cnv * nx - ct * vtx, dfy = -cnv * ny - ct * vty, dfz = -cnv * nz - ct * vtz;
+        double ox = 0, oy = 0, oz = 0;
+        if (wtin[k]) {
+          ox = whdin[3 * k];
+          oy = whdin[3 * k + 1];
+          oz = whdin[3 * k + 2];
+        }
+        diss -= 0.5 * dt * ((ox + dfx) * (vn * nx + vtx) + (oy + dfy) * (vn * ny + vty) + (oz + dfz) * (vn * nz + vtz));
+        whdout[3 * k] = dfx;
+        whdout[3 * k + 1] = dfy;
+        whdout[3 * k + 2] = dfz;
       }
       const double cap = p->mu * fne;
       const double ft2 = ftx * ftx + fty * fty + ftz * ftz;

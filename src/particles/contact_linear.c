@@ -44,6 +44,10 @@ GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, g
   const double *restrict hrin = ROLL ? ps->hr[c] : NULL;
   double *restrict hrout = ROLL ? ps->hr[nx_] : NULL;
   double *restrict re = ps->react[nx_];
+  const double *restrict hdin = DAMP ? ps->hd[c] : NULL;
+  double *restrict hdout = DAMP ? ps->hd[nx_] : NULL;
+  const double *restrict whdin = ps->whd[c];
+  double *restrict whdout = ps->whd[nx_];
   double *restrict fown = ps->fown, *restrict town = ps->town, *restrict dstep = ps->dstep, *restrict wstep = ps->wstep;
   const int64_t *restrict wf = ps->wfirst;
   const int32_t *restrict wj = ps->wj;
@@ -98,12 +102,12 @@ GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, g
       const double vtz = vrz - (ax * ny - ay * nx) - vn * nz;
       /* Eq. 3.3: linear normal spring (+ viscous damping) */
       const double fne = p->kn * delta;
-      double fn = fne, sm = 0;
+      double fn = fne, sm = 0, cnv = 0;
       if (DAMP) {
         sm = sqrt(1.0 / (mi + minv[j]));
         const double cn = p->cn * sm;
         fn -= cn * vn;
-        diss += cn * vn * vn * dt;
+        cnv = cn * vn;
       }
       /* Eq. 3.4: incremental tangential spring, history rotated into the tangent plane */
       double sx = 0, sy = 0, sz = 0;
@@ -124,7 +128,19 @@ GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, g
         ftx -= ct * vtx;
         fty -= ct * vty;
         ftz -= ct * vtz;
-        diss += ct * (vtx * vtx + vty * vty + vtz * vtz) * dt;
+        /* damping work, trapezoidal in time (second order like the integrator):
+         * D = -1/2 (F_d,old + F_d,new) . v_c dt */
+        const double dfx = -cnv * nx - ct * vtx, dfy = -cnv * ny - ct * vty, dfz = -cnv * nz - ct * vtz;
+        double ox = 0, oy = 0, oz = 0;
+        if (tin[k]) {
+          ox = hdin[3 * k];
+          oy = hdin[3 * k + 1];
+          oz = hdin[3 * k + 2];
+        }
+        diss -= 0.5 * dt * ((ox + dfx) * (vn * nx + vtx) + (oy + dfy) * (vn * ny + vty) + (oz + dfz) * (vn * nz + vtz));
+        hdout[3 * k] = dfx;
+        hdout[3 * k + 1] = dfy;
+        hdout[3 * k + 2] = dfz;
       }
       /* Coulomb cap */
       const double cap = p->mu * fne;
@@ -212,12 +228,12 @@ GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, g
       const double vty = vry - (az * nx - ax * nz) - vn * ny;
       const double vtz = vrz - (ax * ny - ay * nx) - vn * nz;
       const double fne = p->kn * delta;
-      double fn = fne, sm = 0;
+      double fn = fne, sm = 0, cnv = 0;
       if (DAMP) {
         sm = mi > 0 ? sqrt(1.0 / mi) : 0.0;
         const double cn = p->cn * sm;
         fn -= cn * vn;
-        diss += cn * vn * vn * dt;
+        cnv = cn * vn;
       }
       double sx = 0, sy = 0, sz = 0;
       if (wtin[k]) {
@@ -237,7 +253,19 @@ GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, g
         ftx -= ct * vtx;
         fty -= ct * vty;
         ftz -= ct * vtz;
-        diss += ct * (vtx * vtx + vty * vty + vtz * vtz) * dt;
+        /* damping work, trapezoidal in time (second order like the integrator):
+         * D = -1/2 (F_d,old + F_d,new) . v_c dt */
+        const double dfx = -cnv * nx - ct * vtx, dfy = -cnv * ny - ct * vty, dfz = -cnv * nz - ct * vtz;
+        double ox = 0, oy = 0, oz = 0;
+        if (wtin[k]) {
+          ox = whdin[3 * k];
+          oy = whdin[3 * k + 1];
+          oz = whdin[3 * k + 2];
+        }
+        diss -= 0.5 * dt * ((ox + dfx) * (vn * nx + vtx) + (oy + dfy) * (vn * ny + vty) + (oz + dfz) * (vn * nz + vtz));
+        whdout[3 * k] = dfx;
+        whdout[3 * k + 1] = dfy;
+        whdout[3 * k + 2] = dfz;
       }
       const double cap = p->mu * fne;
       const double ft2 = ftx * ftx + fty * fty + ftz * ftz;

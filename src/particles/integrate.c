@@ -73,7 +73,6 @@ int granula__ps_commit(granula_particles *ps, const char *fn) {
   st = granula__periodic_check(ps, fn);
   if (st) return st;
   ps->committed = 1;
-  ps->forces_valid = 0;
   return GRANULA_OK;
 }
 
@@ -296,7 +295,7 @@ static double wall_disp(granula_particles *ps) {
 
 /* Forces of the committed state without advancing (after a change of the
  * scene): the kernels run with dt = 0, so histories are only rotated. */
-static void setup_forces(granula_particles *ps) {
+static void setup_forces(granula_particles *ps, int forces) {
   int c = ps->cur, n = c ^ 1;
   memcpy(ps->x[n], ps->x[c], (size_t)ps->nlocal * 4 * sizeof(double));
   memcpy(ps->v[n], ps->v[c], (size_t)ps->nlocal * 3 * sizeof(double));
@@ -307,10 +306,14 @@ static void setup_forces(granula_particles *ps) {
   pass_arg a = {ps, ps->has_fluid, 0};
   reset_workers(ps);
   granula__parallel_for(ps->ctx, ps->ntasks, 1, force_fn, &a);
+  ps->contacts_valid = 1;
+  ps->rbuf = n;
+  if (!forces) return;
   granula__parallel_for(ps->ctx, ps->nlocal, 256, gather_fn, &a);
   ps->forces_valid = 1;
-  ps->rbuf = n;
 }
+
+static int unstable_message(granula_particles *ps, const char *fn, int bad);
 
 static int nthreads_capped(granula_ctx *ctx) {
   int t = granula__threads(ctx);
@@ -319,8 +322,8 @@ static int nthreads_capped(granula_ctx *ctx) {
 
 /* Make the committed state fully evaluated: pair tables, neighbour list,
  * forces.  Changes no physical quantity (used by const accessors too). */
-int granula__prepare(granula_particles *ps, const char *fn);
-int granula__prepare(granula_particles *ps, const char *fn) {
+int granula__prepare(granula_particles *ps, const char *fn, int check, int contacts);
+int granula__prepare(granula_particles *ps, const char *fn, int check, int contacts) {
   if (!ps->committed) {
     int st = granula__ps_commit(ps, fn);
     if (st) return st;
@@ -328,13 +331,17 @@ int granula__prepare(granula_particles *ps, const char *fn) {
   if (!ps->list_valid) {
     int st = granula__neighbor_rebuild(ps, fn);
     if (st) return st;
-    ps->forces_valid = 0;
   }
   if (ps->ntasks != nthreads_capped(ps->ctx)) granula__partition(ps);
-  if (!ps->forces_valid) {
+  if (!ps->forces_valid || (contacts && !ps->contacts_valid)) {
     double t0 = granula__now();
-    setup_forces(ps);
+    setup_forces(ps, !ps->forces_valid);
     ps->t_force += granula__now() - t0;
+    int bad = find_bad(ps);
+    if (bad >= 0 && check) {
+      ps->forces_valid = 0; /* recomputed when the scene is repaired */
+      return unstable_message(ps, fn, bad);
+    }
   }
   return GRANULA_OK;
 }
@@ -351,11 +358,34 @@ static void wall_forces(granula_particles *ps, int b) {
   }
 }
 
+static int unstable_message(granula_particles *ps, const char *fn, int bad) {
+  granula_ctx *ctx = ps->ctx;
+  const gr_worker *wk = &ps->workers[bad];
+  long long idi = (long long)ps->id[wk->bad_slot];
+  if (wk->bad_kind == 1) {
+    if (wk->bad_other >= 0)
+      return granula__error(ctx, GRANULA_E_UNSTABLE,
+                            "%s: runaway overlap %g m (more than half the smaller radius) between particles id %lld and "
+                            "id %lld at step %lld (t = %g s); state kept at step %lld",
+                            fn, wk->bad_value, idi, (long long)ps->id[wk->bad_other], (long long)ps->step + 1,
+                            ps->time + ps->dt, (long long)ps->step);
+    return granula__error(ctx, GRANULA_E_UNSTABLE,
+                          "%s: particle id %lld overlaps wall %lld by %g m (more than half its radius, or it passed "
+                          "through) at step %lld (t = %g s); state kept at step %lld",
+                          fn, idi, (long long)(-1 - wk->bad_other), wk->bad_value, (long long)ps->step + 1,
+                          ps->time + ps->dt, (long long)ps->step);
+  }
+  return granula__error(ctx, GRANULA_E_UNSTABLE,
+                        "%s: non-finite velocity or position of particle id %lld at step %lld (t = %g s); state kept at "
+                        "step %lld",
+                        fn, idi, (long long)ps->step + 1, ps->time + ps->dt, (long long)ps->step);
+}
+
 int granula__integrate(granula_particles *ps, int64_t nsteps) {
   static const char *fn = "granula_particles_step";
   granula_ctx *ctx = ps->ctx;
   for (int64_t step = 0; step < nsteps; step++) {
-    int st = granula__prepare(ps, fn);
+    int st = granula__prepare(ps, fn, 1, 0);
     if (st) return st;
     const int c = ps->cur, n = c ^ 1;
     pass_arg a = {ps, ps->has_fluid, 1};
@@ -368,7 +398,6 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
       st = granula__neighbor_rebuild(ps, fn);
       if (st) return st;
       if (ps->ntasks != nthreads_capped(ctx)) granula__partition(ps);
-      setup_forces(ps); /* the slots were re-sorted: fown etc. are recomputed */
       t0 = granula__now();
       for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time + ps->dt, ps->wall[w].pcur);
       reset_workers(ps);
@@ -389,30 +418,11 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
     granula__parallel_for(ctx, ps->nlocal, 256, gather_fn, &a);
     ps->t_integ += granula__now() - t2;
     int bad = find_bad(ps);
-    if (bad >= 0) {
-      const gr_worker *wk = &ps->workers[bad];
-      long long idi = (long long)ps->id[wk->bad_slot];
-      if (wk->bad_kind == 1) {
-        if (wk->bad_other >= 0)
-          return granula__error(ctx, GRANULA_E_UNSTABLE,
-                                "%s: runaway overlap %g m (more than half the smaller radius) between particles id %lld and "
-                                "id %lld at step %lld (t = %g s); state kept at step %lld",
-                                fn, wk->bad_value, idi, (long long)ps->id[wk->bad_other], (long long)ps->step + 1,
-                                ps->time + ps->dt, (long long)ps->step);
-        return granula__error(ctx, GRANULA_E_UNSTABLE,
-                              "%s: particle id %lld overlaps wall %lld by %g m (more than half its radius, or it passed "
-                              "through) at step %lld (t = %g s); state kept at step %lld",
-                              fn, idi, (long long)(-1 - wk->bad_other), wk->bad_value, (long long)ps->step + 1,
-                              ps->time + ps->dt, (long long)ps->step);
-      }
-      return granula__error(ctx, GRANULA_E_UNSTABLE,
-                            "%s: non-finite velocity or position of particle id %lld at step %lld (t = %g s); state kept at "
-                            "step %lld",
-                            fn, idi, (long long)ps->step + 1, ps->time + ps->dt, (long long)ps->step);
-    }
+    if (bad >= 0) return unstable_message(ps, fn, bad);
     wall_forces(ps, n);
     ps->cur = n;
     ps->rbuf = n;
+    ps->contacts_valid = 1;
     ps->time += ps->dt;
     ps->step++;
   }

@@ -84,6 +84,7 @@ int granula_particles_set_material(granula_particles *ps, int mat, int key, doub
     return granula__error(ps->ctx, GRANULA_E_INVALID, "%s: %s = %g is out of range", fn, granula__material_key_name(key), value);
   ps->mat[mat].v[key] = value;
   ps->committed = 0;
+  ps->forces_valid = 0;
   return GRANULA_OK;
 }
 
@@ -118,6 +119,7 @@ int granula_particles_set_pair(granula_particles *ps, int a, int b, int key, dou
     if (ps->over[i].a == a && ps->over[i].b == b && ps->over[i].key == key) {
       ps->over[i].value = value;
       ps->committed = 0;
+      ps->forces_valid = 0;
       return GRANULA_OK;
     }
   int64_t cap = ps->cap_over;
@@ -126,6 +128,7 @@ int granula_particles_set_pair(granula_particles *ps, int a, int b, int key, dou
   ps->cap_over = (int)cap;
   ps->over[ps->nover++] = (gr_pair_override){a, b, key, value};
   ps->committed = 0;
+  ps->forces_valid = 0;
   return GRANULA_OK;
 }
 

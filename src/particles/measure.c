@@ -8,7 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-int granula__prepare(granula_particles *ps, const char *fn);
+int granula__prepare(granula_particles *ps, const char *fn, int check, int contacts);
 
 /* Geometry of pair k (owner i): overlap, unit normal from j to i. */
 static double pair_geom(const granula_particles *ps, int64_t i, int64_t k, double n[3], double *rbar, double *rstar) {
@@ -88,7 +88,7 @@ static double elastic(const granula_particles *ps) {
 void granula__count_contacts(const granula_particles *cps, int *per);
 void granula__count_contacts(const granula_particles *cps, int *per) {
   granula_particles *ps = (granula_particles *)cps;
-  if (granula__prepare(ps, "granula_particles_get")) {
+  if (granula__prepare(ps, "granula_particles_get", 0, 1)) {
     memset(per, 0, (size_t)ps->nlocal * sizeof(int));
     return;
   }
@@ -170,20 +170,20 @@ int granula_particles_measure(const granula_particles *cps, int q, double *out) 
       return GRANULA_OK;
     }
     case GRANULA_M_NEIGHBOR_PAIRS: {
-      int st = granula__prepare(ps, fn);
+      int st = granula__prepare(ps, fn, 0, 1);
       if (st) return st;
       *out = (double)ps->npairs;
       return GRANULA_OK;
     }
     case GRANULA_M_ELASTIC: {
-      int st = granula__prepare(ps, fn);
+      int st = granula__prepare(ps, fn, 0, 1);
       if (st) return st;
       *out = elastic(ps);
       return GRANULA_OK;
     }
     case GRANULA_M_CONTACTS:
     case GRANULA_M_COORDINATION: {
-      int st = granula__prepare(ps, fn);
+      int st = granula__prepare(ps, fn, 0, 1);
       if (st) return st;
       granula__count_contacts(ps, ps->ncontact);
       double total = 0, nfree = 0, sum = 0;
@@ -232,7 +232,7 @@ int granula_particles_get_contacts(const granula_particles *cps, int64_t first, 
   granula_particles *ps = (granula_particles *)cps;
   if (first < 0 || count < 0) return granula__error(ps->ctx, GRANULA_E_INVALID, "%s: first = %lld, count = %lld must be >= 0", fn,
                                                     (long long)first, (long long)count);
-  int st = granula__prepare(ps, fn);
+  int st = granula__prepare(ps, fn, 0, 1);
   if (st) return st;
   int64_t n = ps->nlocal, total = 0;
   for (int64_t i = 0; i < n; i++) {

@@ -47,6 +47,7 @@ int granula__extract_history(granula_particles *ps, const char *fn) {
       for (int d = 0; d < 3; d++) {
         e->s[d] = hs[3 * k + d];
         e->r[d] = hr ? hr[3 * k + d] : 0.0;
+        e->fd[d] = ps->hd[c] ? ps->hd[c][3 * k + d] : 0.0;
       }
     }
     for (int64_t k = ps->wfirst[i]; k < ps->wfirst[i + 1]; k++) {
@@ -57,6 +58,7 @@ int granula__extract_history(granula_particles *ps, const char *fn) {
       for (int d = 0; d < 3; d++) {
         e->s[d] = ps->whs[c][3 * k + d];
         e->r[d] = ps->whr[c] ? ps->whr[c][3 * k + d] : 0.0;
+        e->fd[d] = ps->whd[c][3 * k + d];
       }
     }
   }
@@ -102,25 +104,28 @@ static const gr_carry *carry_find(const granula_particles *ps, int64_t mask, int
 /* ------------------------------------------------------------------ storage */
 
 static int grow_pairs(granula_particles *ps, int64_t need) {
-  int have_hr = !ps->use_rolling || (ps->hr[0] && ps->hr[1]);
-  if (need <= ps->cap_pairs && ps->pj && have_hr) return GRANULA_OK;
+  void **arr[11] = {(void **)&ps->pj,      (void **)&ps->touch[0], (void **)&ps->touch[1], (void **)&ps->hs[0],
+                    (void **)&ps->hs[1],   (void **)&ps->react[0], (void **)&ps->react[1], (void **)&ps->hr[0],
+                    (void **)&ps->hr[1],   (void **)&ps->hd[0],    (void **)&ps->hd[1]};
+  size_t el[11] = {sizeof(int32_t),    1, 1, 3 * sizeof(double), 3 * sizeof(double), 6 * sizeof(double), 6 * sizeof(double),
+                   3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double)};
+  int on[11] = {1, 1, 1, 1, 1, 1, 1, ps->use_rolling, ps->use_rolling, ps->use_damping, ps->use_damping};
+  int complete = ps->pj != NULL;
+  for (int i = 0; i < 11; i++) {
+    if (!on[i] && *arr[i]) {
+      granula__free(ps->ctx, *arr[i]);
+      *arr[i] = NULL;
+    }
+    if (on[i] && !*arr[i]) complete = 0;
+  }
+  if (need <= ps->cap_pairs && complete) return GRANULA_OK;
   int64_t nc = ps->cap_pairs > 0 ? ps->cap_pairs : 1024;
   while (nc < need) nc = nc + nc / 2;
-  void **arr[9] = {(void **)&ps->pj,     (void **)&ps->touch[0], (void **)&ps->touch[1],
-                   (void **)&ps->hs[0],  (void **)&ps->hs[1],    (void **)&ps->react[0],
-                   (void **)&ps->react[1], (void **)&ps->hr[0],  (void **)&ps->hr[1]};
-  size_t el[9] = {sizeof(int32_t), 1, 1, 3 * sizeof(double), 3 * sizeof(double), 6 * sizeof(double),
-                  6 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double)};
-  int na = ps->use_rolling ? 9 : 7;
-  for (int i = 0; i < na; i++) {
+  for (int i = 0; i < 11; i++) {
+    if (!on[i]) continue;
     void *q = granula__realloc(ps->ctx, *arr[i], (size_t)nc * el[i]);
     if (!q) return GRANULA_E_NOMEM;
     *arr[i] = q;
-  }
-  if (!ps->use_rolling) {
-    granula__free(ps->ctx, ps->hr[0]);
-    granula__free(ps->ctx, ps->hr[1]);
-    ps->hr[0] = ps->hr[1] = NULL;
   }
   ps->cap_pairs = nc;
   return GRANULA_OK;
@@ -130,12 +135,13 @@ static int grow_wpairs(granula_particles *ps, int64_t need) {
   if (need <= ps->cap_wpairs && ps->wj) return GRANULA_OK;
   int64_t nc = ps->cap_wpairs > 0 ? ps->cap_wpairs : 256;
   while (nc < need) nc = nc + nc / 2;
-  void **arr[9] = {(void **)&ps->wj,      (void **)&ps->wtouch[0], (void **)&ps->wtouch[1],
-                   (void **)&ps->whs[0],  (void **)&ps->whs[1],    (void **)&ps->wreact[0],
-                   (void **)&ps->wreact[1], (void **)&ps->whr[0],  (void **)&ps->whr[1]};
-  size_t el[9] = {sizeof(int32_t), 1, 1, 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double),
-                  3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double)};
-  for (int i = 0; i < 9; i++) {
+  void **arr[11] = {(void **)&ps->wj,      (void **)&ps->wtouch[0], (void **)&ps->wtouch[1],
+                    (void **)&ps->whs[0],  (void **)&ps->whs[1],    (void **)&ps->wreact[0],
+                    (void **)&ps->wreact[1], (void **)&ps->whr[0],  (void **)&ps->whr[1],
+                    (void **)&ps->whd[0],  (void **)&ps->whd[1]};
+  size_t el[11] = {sizeof(int32_t), 1, 1, 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double),
+                   3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double)};
+  for (int i = 0; i < 11; i++) {
     void *q = granula__realloc(ps->ctx, *arr[i], (size_t)nc * el[i]);
     if (!q) return GRANULA_E_NOMEM;
     *arr[i] = q;
@@ -415,6 +421,7 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
       for (int d = 0; d < 3; d++) {
         ps->hs[c][3 * k + d] = e ? sg * e->s[d] : 0.0;
         if (ps->hr[c]) ps->hr[c][3 * k + d] = e ? sg * e->r[d] : 0.0;
+        if (ps->hd[c]) ps->hd[c][3 * k + d] = e ? sg * e->fd[d] : 0.0;
       }
       for (int d = 0; d < 6; d++) ps->react[c][6 * k + d] = 0.0;
     }
@@ -424,6 +431,7 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
       for (int d = 0; d < 3; d++) {
         ps->whs[c][3 * k + d] = e ? e->s[d] : 0.0;
         ps->whr[c][3 * k + d] = e ? e->r[d] : 0.0;
+        ps->whd[c][3 * k + d] = e ? e->fd[d] : 0.0;
         ps->wreact[c][3 * k + d] = 0.0;
       }
     }
@@ -435,6 +443,8 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
   ps->have_carry = 0;
   ps->ncarry = 0;
   ps->list_valid = 1;
+  ps->contacts_valid = 0; /* reactions are recomputed on demand */
+  ps->rbuf = ps->cur;
   ps->rebuilds++;
   granula__partition(ps);
   ps->t_neigh += granula__now() - t0;

@@ -213,6 +213,8 @@ int granula_particles_destroy(granula_particles *ps) {
     granula__free(ctx, ps->touch[b]);
     granula__free(ctx, ps->hs[b]);
     granula__free(ctx, ps->hr[b]);
+    granula__free(ctx, ps->hd[b]);
+    granula__free(ctx, ps->whd[b]);
     granula__free(ctx, ps->react[b]);
     granula__free(ctx, ps->wtouch[b]);
     granula__free(ctx, ps->whs[b]);
@@ -279,6 +281,7 @@ int granula_particles_set_box(granula_particles *ps, const double lo[3], const d
     ps->periodic[d] = periodic[d];
   }
   ps->committed = 0;
+  ps->forces_valid = 0;
   return GRANULA_OK;
 }
 
@@ -288,6 +291,7 @@ int granula_particles_set_contact_law(granula_particles *ps, int law) {
     return granula__error(ps->ctx, GRANULA_E_INVALID, "granula_particles_set_contact_law: unknown law %d", law);
   ps->law = law;
   ps->committed = 0;
+  ps->forces_valid = 0;
   return GRANULA_OK;
 }
 
@@ -379,6 +383,7 @@ int granula_particles_add(granula_particles *ps, size_t n, const double *pos, co
   ps->nlocal = n1;
   ps->next_id += (int64_t)n;
   ps->committed = 0;
+  ps->forces_valid = 0;
   return GRANULA_OK;
 }
 
@@ -407,6 +412,12 @@ int granula_particles_remove(granula_particles *ps, size_t n, const int64_t *ids
   }
   memset(keep, 1, (size_t)ps->nlocal);
   for (size_t i = 0; i < n; i++) keep[slot_of(ps, ids[i])] = 0;
+  /* forces stay valid unless a removed particle was in contact */
+  if (!ps->have_carry) ps->forces_valid = 0;
+  for (int64_t e = 0; e < ps->ncarry && ps->forces_valid; e++) {
+    int64_t sa = slot_of(ps, ps->carry[e].a), sb = ps->carry[e].b >= 0 ? slot_of(ps, ps->carry[e].b) : 0;
+    if (sa < 0 || sb < 0 || !keep[sa] || !keep[sb]) ps->forces_valid = 0;
+  }
   granula__ps_compact(ps, keep);
   granula__free(ps->ctx, keep);
   ps->committed = 0;
@@ -590,6 +601,7 @@ int granula_particles_set(granula_particles *ps, int field, int64_t first, int64
     }
   }
   if (geometry) ps->committed = 0;
+  ps->forces_valid = 0; /* F depends on positions, velocities (damping) and F_ext */
   return GRANULA_OK;
 }
 

@@ -77,6 +77,7 @@ typedef struct {
   int64_t a, b;    /* owner id, partner id (or -1 - wall index) */
   double s[3];     /* tangential spring force on the owner */
   double r[3];     /* rolling moment on the owner */
+  double fd[3];    /* damping force on the owner, last step */
 } gr_carry;
 
 typedef void (*gr_pair_kernel)(granula_particles *ps, int64_t begin, int64_t end, gr_worker *w);
@@ -88,6 +89,7 @@ struct granula_particles {
   double dt;
   double kdt; /* dt seen by the kernels (0 for a force evaluation without a step) */
   int forces_valid; /* f[cur], t[cur] are the forces of the committed state */
+  int contacts_valid; /* touch/history/reactions in buffer rbuf match the list */
   double g[3];
   int has_box;
   double lo[3], hi[3];
@@ -164,6 +166,7 @@ struct granula_particles {
   unsigned char *touch[2];
   double *hs[2];       /* 3 per pair tangential spring force on the owner */
   double *hr[2];       /* 3 per pair rolling moment on the owner (only if rolling) */
+  double *hd[2];       /* 3 per pair damping force on the owner (only if damping; energy bookkeeping) */
   double *react[2];    /* 6 per pair: force, torque on the partner */
   int64_t *rfirst;     /* reverse list: nlocal + 1 */
   int64_t *rpair;      /* pair indices whose partner is (an image of) this slot */
@@ -175,6 +178,7 @@ struct granula_particles {
   unsigned char *wtouch[2];
   double *whs[2];      /* 3 */
   double *whr[2];      /* 3 */
+  double *whd[2];      /* 3 */
   double *wreact[2];   /* 3: force on the wall */
   /* cell grid */
   int64_t ncell, cap_cell;

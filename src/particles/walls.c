@@ -46,6 +46,7 @@ int granula_particles_add_wall(granula_particles *ps, const double point[3], con
   w->t0 = ps->time;
   *wall = ps->nwall++;
   ps->committed = 0;
+  ps->forces_valid = 0;
   return GRANULA_OK;
 }
 
@@ -74,6 +75,7 @@ int granula_particles_wall_remove(granula_particles *ps, int wall) {
   }
   ps->wall[wall].active = 0;
   ps->committed = 0;
+  ps->forces_valid = 0;
   return GRANULA_OK;
 }
 
