@@ -387,6 +387,23 @@ START_TEST(grid_round_trip) {
   remove(path);
   ck_assert_uint_eq(f.len, s.len);
   ck_assert_int_eq(memcmp(f.p, s.p, s.len), 0);
+  /* with k-epsilon the turbulence fields are written too */
+  int st = granula_grid_set_turbulence(g, GRANULA_TURB_K_EPSILON);
+  if (st == GRANULA_OK) {
+    sink k = {0};
+    GR_OK(ctx, granula_vtk_write_grid(v, g, sink_write, &k));
+    static const struct {
+      int f;
+      const char *name;
+    } tf[] = {{GRANULA_G_K, "k"}, {GRANULA_G_EPSILON, "epsilon"}, {GRANULA_G_NU_T, "nu_t"}};
+    for (size_t i = 0; i < 3; i++) {
+      GR_OK(ctx, granula_grid_get(g, tf[i].f, b));
+      expect_doubles(&k, NULL, tf[i].name, b, nc);
+    }
+    sink_free(&k);
+  } else {
+    ck_assert_int_eq(st, GRANULA_E_UNSUPPORTED);
+  }
   ck_assert_int_eq(granula_vtk_write_grid(v, NULL, sink_write, &s), GRANULA_E_INVALID);
   ck_assert_int_eq(granula_vtk_write_grid(v, g, NULL, NULL), GRANULA_E_INVALID);
   sink bad = {0};
