@@ -609,6 +609,34 @@ START_TEST(alloc_failures) {
     ck_assert_int_eq(fa.live, live0);
   }
   ck_assert(succeeded);
+  /* the grid writer */
+  {
+    const int64_t gn[3] = {30, 20, 10};
+    const double glo[3] = {0, 0, 0}, ghi[3] = {3, 2, 1};
+    granula_grid *g;
+    GR_OK(ctx, granula_grid_create(ctx, gn, glo, ghi, &g));
+    long gl0 = fa.live;
+    succeeded = 0;
+    for (long k = 0; k < 100 && !succeeded; k++) {
+      fa.budget = fa.count + k;
+      granula_vtk *v = NULL;
+      int st = granula_vtk_create(ctx, &v);
+      if (st == GRANULA_OK) {
+        sink s = {0};
+        st = granula_vtk_write_grid(v, g, sink_write, &s);
+        ck_assert(st == GRANULA_OK || st == GRANULA_E_NOMEM);
+        succeeded = st == GRANULA_OK;
+        fa.budget = -1;
+        GR_OK(ctx, granula_vtk_write_grid(v, g, sink_write, &s));
+        sink_free(&s);
+        granula_vtk_destroy(v);
+      }
+      fa.budget = -1;
+      ck_assert_int_eq(fa.live, gl0);
+    }
+    ck_assert(succeeded);
+    granula_grid_destroy(g);
+  }
   /* pvd */
   granula_pvd *p;
   GR_OK(ctx, granula_pvd_create(ctx, &p));
