@@ -479,8 +479,9 @@ typedef size_t (*granula_read_fn)(void *user, void *buf, size_t n);
  * host calls these. */
 typedef struct granula_vtk granula_vtk;
 
-/* Create a VTK writer in ctx (zlib level 1: on particle data levels 6 and 9
- * were measured to save under 0.5 % of the size at 1.7x and 5-9x the time). */
+/* Create a VTK writer in ctx, zlib level 1 (on particle data levels 6 and 9
+ * were measured to save under 1.5 % of the size for 2-15 times the time;
+ * docs/paraview.md). */
 GRANULA_API int granula_vtk_create(granula_ctx *ctx, granula_vtk **vtk);
 /* Destroy (NULL accepted). */
 GRANULA_API int granula_vtk_destroy(granula_vtk *vtk);
