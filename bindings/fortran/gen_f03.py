@@ -160,6 +160,13 @@ def parse_header(path):
     for ret, name, params in re.findall(r"GRANULA_API ([^;()]*?)\b(granula_\w+)\s*\(([^()]*)\)\s*;", flat):
         ps = [] if params.strip() in ("", "void") else [Param(p) for p in params.split(",")]
         h.functions.append(Function(ret.strip(), name, ps))
+    # every GRANULA_API declaration must have been understood (a parameter
+    # list with parentheses, e.g. an inline function-pointer type, would not be)
+    decls = re.findall(r"GRANULA_API [^;]*;", flat)
+    if len(decls) != len(h.functions):
+        parsed = {f.name for f in h.functions}
+        bad = [d for d in decls if not any(re.search(r"\b%s\s*\(" % n, d) for n in parsed)]
+        raise ValueError("cannot parse these declarations (use a typedef for callbacks): %s" % bad)
     return h
 
 
