@@ -574,14 +574,17 @@ END_TEST
 
 /* E_kin + E_pot + E_elastic + E_dissipated - W_external is constant to
  * integration accuracy in a scene with friction, rolling resistance,
- * damping, gravity and a moving wall.  Tolerance 2e-3 of the initial
- * kinetic + potential energy change scale: at dt = 1e-7 (lambda = 0.16)
- * velocity Verlet's error in the stiff contacts measured here is ~3e-4. */
+ * damping, gravity and a moving lid.  Tolerance 2e-3 of the energy
+ * exchanged so far: the error is second order in dt (measured 3.5e-3 at
+ * dt = 1e-7, 8.7e-4 at 5e-8, the value used here; frictionless undamped
+ * scenes close to 1e-4), dominated by the force jump of the damper when a
+ * contact forms between two steps. */
 START_TEST(energy_closes) {
   granula_ctx *c = gr_ctx();
   granula_particles *ps = scene(c, 100, 1, 1, NULL);
+  GR_OK(c, granula_particles_set_timestep(ps, 5e-8));
   int lid;
-  double pl[3] = {0, 0, 0.02}, nl[3] = {0, 0, -1}, vl[3] = {0, 0, -0.5};
+  double pl[3] = {0, 0, 0.0088}, nl[3] = {0, 0, -1}, vl[3] = {0, 0, -2.0};
   GR_OK(c, granula_particles_add_wall(ps, pl, nl, 0, &lid));
   GR_OK(c, granula_particles_wall_set_velocity(ps, lid, vl));
   double e0 = 0, ek0 = 0, ep0 = 0, scale = 0;
@@ -597,6 +600,10 @@ START_TEST(energy_closes) {
     /* the scale of the energy exchanged so far */
     scale = fmax(scale, ek + fabs(ep - ep0) + ed);
     ck_assert_msg(fabs(e - e0) < 2e-3 * scale, "step %d: drift %g of %g", k * 2500, (e - e0) / scale, scale);
+    if (k == 3) {
+      double up[3] = {0, 0, 1.0}; /* the lid has pressed the bed; now it retreats */
+      GR_OK(c, granula_particles_wall_set_velocity(ps, lid, up));
+    }
     GR_OK(c, granula_particles_step(ps, 2500));
   }
   ck_assert(measure(ps, GRANULA_M_DISSIPATED) > 0.1 * ek0);

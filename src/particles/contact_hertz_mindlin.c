@@ -16,6 +16,7 @@
  * tangential energy balance closes only to first order). */
 #include "particles_internal.h"
 #include "rolling_jiang.h"
+#include "contact_release.h"
 
 #include <math.h>
 
@@ -31,6 +32,7 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
   const double *restrict x = ps->x[nx_];
   const double *restrict v = ps->v[nx_];
   const double *restrict w = ps->w[nx_];
+  const double *restrict vp = ps->vp, *restrict wp = ps->wp;
   const double *restrict minv = ps->inv_mass;
   const int *restrict mat = ps->matid;
   const int32_t *restrict pj = ps->pj;
@@ -76,6 +78,17 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
       const double rsum = ri + rj;
       const double r2 = dx * dx + dy * dy + dz * dz;
       if (r2 >= rsum * rsum) {
+        if (tin[k]) {
+          /* the contact opens: close its energy account */
+          const double rr = sqrt(r2);
+          const double nn[3] = {dx / rr, dy / rr, dz / rr};
+          const double vr[3] = {v[3 * i] - v[3 * j], v[3 * i + 1] - v[3 * j + 1], v[3 * i + 2] - v[3 * j + 2]};
+          const double arm[3] = {ri * w[3 * i] + rj * w[3 * j], ri * w[3 * i + 1] + rj * w[3 * j + 1],
+                                 ri * w[3 * i + 2] + rj * w[3 * j + 2]};
+          const double dw[3] = {w[3 * i] - w[3 * j], w[3 * i + 1] - w[3 * j + 1], w[3 * i + 2] - w[3 * j + 2]};
+          diss += gr_release(nn, vr, arm, dw, dt, hsin + 3 * k, 0.0, ROLL ? hrin + 3 * k : NULL, 0.0,
+                             DAMP ? hdin + 3 * k : NULL);
+        }
         tout[k] = 0;
         continue;
       }
@@ -102,12 +115,20 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
       const double srd = sqrt(ri * rj / rsum * delta);
       const double Sn = 2.0 * p->estar * srd, St = 8.0 * p->gstar * srd;
       const double fne = (2.0 / 3.0) * Sn * delta;
-      double fn = fne, sm = 0, cnv = 0;
+      double fn = fne, sm = 0, cnv = 0, pvn = 0, pvtx = 0, pvty = 0, pvtz = 0;
       if (DAMP) {
         sm = 1.8257418583505538 * sqrt(1.0 / (mi + minv[j])); /* 2 sqrt(5/6) sqrt(m*) */
+        /* damping acts on the relative velocity predicted at t + dt */
+        const double qx = vp[3 * i] - vp[3 * j], qy = vp[3 * i + 1] - vp[3 * j + 1], qz = vp[3 * i + 2] - vp[3 * j + 2];
+        const double bx = ri * wp[3 * i] + rj * wp[3 * j], by = ri * wp[3 * i + 1] + rj * wp[3 * j + 1],
+                     bz = ri * wp[3 * i + 2] + rj * wp[3 * j + 2];
+        pvn = qx * nx + qy * ny + qz * nz;
+        pvtx = qx - (by * nz - bz * ny) - pvn * nx;
+        pvty = qy - (bz * nx - bx * nz) - pvn * ny;
+        pvtz = qz - (bx * ny - by * nx) - pvn * nz;
         const double cn = p->zn * sm * sqrt(Sn);
-        fn -= cn * vn;
-        cnv = cn * vn;
+        cnv = cn * pvn;
+        fn -= cnv;
       }
       /* Eq. 3.4: incremental tangential spring, history rotated into the tangent plane */
       double sx = 0, sy = 0, sz = 0;
@@ -125,12 +146,12 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
       double ftx = sx, fty = sy, ftz = sz, ct = 0;
       if (DAMP) {
         ct = p->zt * sm * sqrt(St);
-        ftx -= ct * vtx;
-        fty -= ct * vty;
-        ftz -= ct * vtz;
+        ftx -= ct * pvtx;
+        fty -= ct * pvty;
+        ftz -= ct * pvtz;
         /* damping work, trapezoidal in time (second order like the integrator):
          * D = -1/2 (F_d,old + F_d,new) . v_c dt */
-        const double dfx = -cnv * nx - ct * vtx, dfy = -cnv * ny - ct * vty, dfz = -cnv * nz - ct * vtz;
+        const double dfx = -cnv * nx - ct * pvtx, dfy = -cnv * ny - ct * pvty, dfz = -cnv * nz - ct * pvtz;
         double ox = 0, oy = 0, oz = 0;
         if (tin[k]) {
           ox = hdin[3 * k];
@@ -153,9 +174,9 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
         ftx *= sc;
         fty *= sc;
         ftz *= sc;
-        sx = ftx + ct * vtx;
-        sy = fty + ct * vty;
-        sz = ftz + ct * vtz;
+        sx = ftx + ct * pvtx;
+        sy = fty + ct * pvty;
+        sz = ftz + ct * pvtz;
         diss += -0.5 * dt * ((s0x + sx) * vtx + (s0y + sy) * vty + (s0z + sz) * vtz) -
                 ((sx * sx + sy * sy + sz * sz) - (s0x * s0x + s0y * s0y + s0z * s0z)) / (2.0 * ks);
       }
@@ -210,6 +231,14 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
       const double nx = wl->n[0], ny = wl->n[1], nz = wl->n[2];
       const double d = (xi - wl->pcur[0]) * nx + (yi - wl->pcur[1]) * ny + (zi - wl->pcur[2]) * nz;
       if (d >= ri) {
+        if (wtin[k]) {
+          const double nn[3] = {nx, ny, nz};
+          const double vr[3] = {vix - wl->v[0], viy - wl->v[1], viz - wl->v[2]};
+          const double arm[3] = {ri * wix, ri * wiy, ri * wiz};
+          const double dw[3] = {wix, wiy, wiz};
+          diss += gr_release(nn, vr, arm, dw, dt, whsin + 3 * k, 0.0, ROLL ? whrin + 3 * k : NULL, 0.0,
+                             DAMP ? whdin + 3 * k : NULL);
+        }
         wtout[k] = 0;
         continue;
       }
@@ -230,12 +259,18 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
       const double srd = sqrt(ri * delta);
       const double Sn = 2.0 * p->estar * srd, St = 8.0 * p->gstar * srd;
       const double fne = (2.0 / 3.0) * Sn * delta;
-      double fn = fne, sm = 0, cnv = 0;
+      double fn = fne, sm = 0, cnv = 0, pvn = 0, pvtx = 0, pvty = 0, pvtz = 0;
       if (DAMP) {
         sm = mi > 0 ? 1.8257418583505538 * sqrt(1.0 / mi) : 0.0;
+        const double qx = vp[3 * i] - wl->v[0], qy = vp[3 * i + 1] - wl->v[1], qz = vp[3 * i + 2] - wl->v[2];
+        const double bx = ri * wp[3 * i], by = ri * wp[3 * i + 1], bz = ri * wp[3 * i + 2];
+        pvn = qx * nx + qy * ny + qz * nz;
+        pvtx = qx - (by * nz - bz * ny) - pvn * nx;
+        pvty = qy - (bz * nx - bx * nz) - pvn * ny;
+        pvtz = qz - (bx * ny - by * nx) - pvn * nz;
         const double cn = p->zn * sm * sqrt(Sn);
-        fn -= cn * vn;
-        cnv = cn * vn;
+        cnv = cn * pvn;
+        fn -= cnv;
       }
       double sx = 0, sy = 0, sz = 0;
       if (wtin[k]) {
@@ -252,12 +287,12 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
       double ftx = sx, fty = sy, ftz = sz, ct = 0;
       if (DAMP) {
         ct = p->zt * sm * sqrt(St);
-        ftx -= ct * vtx;
-        fty -= ct * vty;
-        ftz -= ct * vtz;
+        ftx -= ct * pvtx;
+        fty -= ct * pvty;
+        ftz -= ct * pvtz;
         /* damping work, trapezoidal in time (second order like the integrator):
          * D = -1/2 (F_d,old + F_d,new) . v_c dt */
-        const double dfx = -cnv * nx - ct * vtx, dfy = -cnv * ny - ct * vty, dfz = -cnv * nz - ct * vtz;
+        const double dfx = -cnv * nx - ct * pvtx, dfy = -cnv * ny - ct * pvty, dfz = -cnv * nz - ct * pvtz;
         double ox = 0, oy = 0, oz = 0;
         if (wtin[k]) {
           ox = whdin[3 * k];
@@ -279,9 +314,9 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
         ftx *= sc;
         fty *= sc;
         ftz *= sc;
-        sx = ftx + ct * vtx;
-        sy = fty + ct * vty;
-        sz = ftz + ct * vtz;
+        sx = ftx + ct * pvtx;
+        sy = fty + ct * pvty;
+        sz = ftz + ct * pvtz;
         diss += -0.5 * dt * ((s0x + sx) * vtx + (s0y + sy) * vty + (s0z + sz) * vtz) -
                 ((sx * sx + sy * sy + sz * sz) - (s0x * s0x + s0y * s0y + s0z * s0z)) / (2.0 * ks);
       }

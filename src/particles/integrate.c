@@ -118,7 +118,7 @@ GR_INLINE double half_kick(double *restrict vv, const double *restrict F, double
   return work;
 }
 
-GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, const int FLUID) {
+GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, const int FLUID, const int PRED) {
   const int c = ps->cur, n = c ^ 1;
   const double *restrict xc = ps->x[c], *restrict vc = ps->v[c], *restrict wc = ps->w[c];
   const double *restrict fc = ps->f[c], *restrict tc = ps->t[c];
@@ -140,6 +140,13 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
     wn[3 * s] = wc[3 * s] + iis * tc[3 * s];
     wn[3 * s + 1] = wc[3 * s + 1] + iis * tc[3 * s + 1];
     wn[3 * s + 2] = wc[3 * s + 2] + iis * tc[3 * s + 2];
+    if (PRED) {
+      /* velocities extrapolated to the force time t + dt (second-order damping) */
+      for (int d = 0; d < 3; d++) {
+        ps->vp[3 * s + d] = vv[d] + h * im[s] * fc[3 * s + d];
+        ps->wp[3 * s + d] = wn[3 * s + d] + iis * tc[3 * s + d];
+      }
+    }
     const double x0 = xc[4 * s] + dt * vv[0], x1 = xc[4 * s + 1] + dt * vv[1], x2 = xc[4 * s + 2] + dt * vv[2];
     xn[4 * s] = x0;
     xn[4 * s + 1] = x1;
@@ -155,10 +162,17 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
 static void drift_fn(void *arg, int64_t b, int64_t e, int worker) {
   pass_arg *a = arg;
   gr_worker *wk = &a->ps->workers[worker];
-  if (a->fluid)
-    drift_range(a->ps, b, e, wk, 1);
-  else
-    drift_range(a->ps, b, e, wk, 0);
+  if (a->ps->use_damping) {
+    if (a->fluid)
+      drift_range(a->ps, b, e, wk, 1, 1);
+    else
+      drift_range(a->ps, b, e, wk, 0, 1);
+  } else {
+    if (a->fluid)
+      drift_range(a->ps, b, e, wk, 1, 0);
+    else
+      drift_range(a->ps, b, e, wk, 0, 0);
+  }
 }
 
 /* Total force and torque of each owned particle: own pairs (in registers in
@@ -300,6 +314,8 @@ static void setup_forces(granula_particles *ps, int forces) {
   memcpy(ps->x[n], ps->x[c], (size_t)ps->nlocal * 4 * sizeof(double));
   memcpy(ps->v[n], ps->v[c], (size_t)ps->nlocal * 3 * sizeof(double));
   memcpy(ps->w[n], ps->w[c], (size_t)ps->nlocal * 3 * sizeof(double));
+  memcpy(ps->vp, ps->v[c], (size_t)ps->nlocal * 3 * sizeof(double));
+  memcpy(ps->wp, ps->w[c], (size_t)ps->nlocal * 3 * sizeof(double));
   granula__ghost_forward(ps, n);
   for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time, ps->wall[w].pcur);
   ps->kdt = 0.0;

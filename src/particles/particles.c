@@ -44,6 +44,8 @@ static int slot_arrays(granula_particles *ps, gr_arr *a) {
     A(ps->diss[b], sizeof(double));
     A(ps->wext[b], sizeof(double));
   }
+  A(ps->vp, 3 * sizeof(double));
+  A(ps->wp, 3 * sizeof(double));
   A(ps->mass, sizeof(double));
   A(ps->inv_mass, sizeof(double));
   A(ps->inv_inertia, sizeof(double));

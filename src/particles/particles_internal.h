@@ -127,6 +127,7 @@ struct granula_particles {
   double *f[2];   /* 3 (cap_local) */
   double *t[2];   /* 3 (cap_local) */
   double *diss[2]; /* 1 cumulative dissipated energy (cap_local) */
+  double *vp, *wp;  /* 3+3, velocities predicted at the force time (damping kernels only) */
   double *wext[2]; /* 1 cumulative external work (cap_local) */
   /* static-ish per slot */
   double *mass;     /* cap_all */

@@ -113,6 +113,15 @@ void granula__ghost_forward(granula_particles *ps, int b) {
     w[3 * g + 1] = w[3 * s + 1];
     w[3 * g + 2] = w[3 * s + 2];
   }
+  if (!ps->use_damping) return;
+  double *restrict vp = ps->vp, *restrict wp = ps->wp;
+  for (int64_t k = 0; k < ps->nghost; k++) {
+    int64_t g = n0 + k, s = src[k];
+    for (int d = 0; d < 3; d++) {
+      vp[3 * g + d] = vp[3 * s + d];
+      wp[3 * g + d] = wp[3 * s + d];
+    }
+  }
 }
 
 /* Wrap owned positions into [lo, hi) along periodic axes (both buffers'
