@@ -140,6 +140,10 @@ static granula_particles *scene(granula_ctx *ctx, int n) {
     mats[i] = mat;
   }
   GR_OK(ctx, granula_particles_add(ps, (size_t)n, pos, vel, rad, mats, NULL));
+  /* a floor the bottom layer overlaps, for wall contacts */
+  double wp[3] = {0.0, 0.0, -0.0008}, wn[3] = {0.0, 0.0, 1.0};
+  int wall;
+  GR_OK(ctx, granula_particles_add_wall(ps, wp, wn, mat, &wall));
   GR_OK(ctx, granula_particles_step(ps, 3));
   free(pos);
   free(vel);
@@ -297,6 +301,9 @@ START_TEST(contacts_round_trip) {
   expect_doubles(&s, NULL, "normal_force", fn, (size_t)(3 * m));
   expect_doubles(&s, NULL, "tangential_force", ft, (size_t)(3 * m));
   expect_doubles(&s, NULL, "normal_force_magnitude", mag, (size_t)m);
+  int64_t nwall = 0;
+  for (int64_t c = 0; c < m; c++) nwall += cid[2 * c + 1] < 0;
+  ck_assert_int_gt(nwall, 0); /* wall contacts are lines to the contact point */
   got = read_array(&s, "<Lines>", "offsets", &nb);
   ck_assert_uint_eq(nb, (size_t)m * 8);
   int64_t last;

@@ -67,6 +67,7 @@ def scene(ctx, n=2500):
     radius = 0.00101 + 2e-6 * (i % 7)
     mats = np.where(i % 3 == 0, mat2, mat)
     ps.add(pos, radius, mats.tolist(), vel=vel)
+    ps.add_wall((0.0, 0.0, -0.0008), (0.0, 0.0, 1.0), mat)  # the bottom layer touches it: wall contacts
     ps.set_fixed([0, 5, 17])
     ps.step(3)
     return ps
@@ -96,6 +97,7 @@ def check_contacts(ps, path):
     expect(out.GetNumberOfLines() == m and out.GetNumberOfPoints() == 2 * m, "%s: %d lines" % (path, m))
     cd = out.GetCellData()
     same(arr(cd, "ids"), ids, "contact ids")
+    expect((ids[:, 1] < 0).any(), "wall contacts present (id_j = -1 - wall)")
     same(arr(cd, "normal_force"), data[:, 6:9], "normal_force")
     same(arr(cd, "tangential_force"), data[:, 9:12], "tangential_force")
     same(arr(cd, "contact_point"), data[:, 0:3], "contact_point")
