@@ -89,15 +89,16 @@ def check_particles(ps, path):
     expect(int(arr(pd, "fixed").sum()) == 3, "three fixed particles")
 
 
-def check_contacts(ps, path):
+def check_contacts(ps, path, min_contacts=100):
     out = read(vtkXMLPolyDataReader, path)
     ids, data = ps.contacts()
     m = len(ids)
-    expect(m > 100, "the scene has contacts (%d)" % m)
+    expect(m >= min_contacts, "the scene has contacts (%d)" % m)
     expect(out.GetNumberOfLines() == m and out.GetNumberOfPoints() == 2 * m, "%s: %d lines" % (path, m))
     cd = out.GetCellData()
     same(arr(cd, "ids"), ids, "contact ids")
-    expect((ids[:, 1] < 0).any(), "wall contacts present (id_j = -1 - wall)")
+    if min_contacts > 1:
+        expect((ids[:, 1] < 0).any(), "wall contacts present (id_j = -1 - wall)")
     same(arr(cd, "normal_force"), data[:, 6:9], "normal_force")
     same(arr(cd, "tangential_force"), data[:, 9:12], "tangential_force")
     same(arr(cd, "contact_point"), data[:, 0:3], "contact_point")
@@ -171,6 +172,18 @@ def main():
             check_contacts(ps, c)
             pvd.add(ps.measure("time"), os.path.basename(p))
             ps.step(2)
+        # a contact across a periodic face: the line joins the nearest images
+        per = granula.Particles(ctx)
+        m = per.add_material(density=2650.0, kn=1.0e5, ks=0.5e5)
+        per.set_box((0.0, 0.0, 0.0), (0.01, 0.01, 0.01), (1, 0, 0))
+        per.set_timestep(1e-6)
+        per.add([[0.0004, 0.005, 0.005], [0.0095, 0.005, 0.005]], 0.0005, m)
+        per.step(1)
+        vtk.save_contacts(per, os.path.join(d, "periodic.vtp"))
+        check_contacts(per, os.path.join(d, "periodic.vtp"), min_contacts=1)
+        pts = vtk_to_numpy(read(vtkXMLPolyDataReader, os.path.join(d, "periodic.vtp")).GetPoints().GetData())
+        length = np.linalg.norm(pts[1] - pts[0])
+        expect(abs(length - 0.0009) < 1e-5, "periodic contact line is short (%.6g m), not across the box" % length)
         empty = granula.Particles(ctx)
         vtk.save_particles(empty, os.path.join(d, "empty.vtp"))
         out = read(vtkXMLPolyDataReader, os.path.join(d, "empty.vtp"))
