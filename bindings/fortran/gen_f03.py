@@ -9,7 +9,8 @@ so the constants and interfaces cannot drift from the C header.
 What is generated
   * the status codes of the GRANULA_STATUS_LIST X-macro table, and every
     object-like  #define GRANULA_NAME value  whose value is an integer
-    expression or a string literal, as integer(c_int) / character parameters.
+    expression, a floating literal or a string literal, as integer(c_int) /
+    real(c_double) / character parameters (anything else is reported);
     A constant whose name equals a function's name once case is folded
     (Fortran is case-insensitive: GRANULA_VERSION_NUMBER vs
     granula_version_number) is renamed GRANULA_HEADER_...;
@@ -88,6 +89,7 @@ class Header:
         self.callbacks = set()
         self.functions = []
         self.macros = []     # (name, args, target, call_args)
+        self.skipped = []    # (name, value) of #defines that are not constants
 
 
 def strip_comments(src):
@@ -145,6 +147,12 @@ def parse_header(path):
             if iv is not None:
                 known[name] = iv
                 h.defines.append((name, "int", iv))
+                continue
+            fm = re.fullmatch(r"\(?\s*([-+]?(\d+\.\d*|\.\d+|\d+)([eE][-+]?\d+)?)\s*\)?", val)
+            if fm:
+                h.defines.append((name, "real", float(fm.group(1))))
+                continue
+            h.skipped.append((name, val))
             continue
         m = re.match(r"#\s*define\s+(granula_\w+)\(([^)]*)\)\s+(granula_\w+)\((.*)\)\s*$", line)
         if m:
@@ -272,6 +280,8 @@ def generate(h, src_name="granula.h"):
         nm = ren.get(name, name)
         if kind == "int":
             o.append("  integer(c_int), parameter :: %s = %d" % (nm, val))
+        elif kind == "real":
+            o.append("  real(c_double), parameter :: %s = %s_c_double" % (nm, repr(val).upper()))
         else:
             o.append('  character(len=*), parameter :: %s = "%s"' % (nm, val.replace('"', '""')))
     o.append("")
@@ -331,6 +341,8 @@ def main(argv):
     if not h.statuses or not h.functions:
         sys.stderr.write("gen_f03.py: no statuses or functions found in %s\n" % argv[1])
         return 1
+    for name, val in h.skipped:
+        sys.stderr.write("gen_f03.py: note: #define %s %s is not a constant; skipped\n" % (name, val))
     text = generate(h)
     if len(argv) > 2:
         with open(argv[2], "w", encoding="utf-8") as f:
