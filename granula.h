@@ -242,7 +242,7 @@ GRANULA_API int granula_particles_set_gravity(granula_particles *ps, const doubl
 GRANULA_API int granula_particles_set_box(granula_particles *ps, const double lo[3], const double hi[3],
                                           const int periodic[3]);
 
-/* Neighbour-list skin, m (>= 0; 0 = automatic, 0.1 x the largest diameter,
+/* Neighbour-list skin, m (>= 0; 0 = automatic, 0.05 x the largest diameter,
  * the default).  Pairs closer than R_i + R_j + skin are listed; the list is
  * rebuilt when a particle (plus the fastest wall) has moved skin/2. */
 GRANULA_API int granula_particles_set_skin(granula_particles *ps, double skin);

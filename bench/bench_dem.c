@@ -21,6 +21,14 @@ static double now(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* CPU time of all threads of the process (a proxy of the unloaded cost on
+ * one thread when the machine is shared). */
+static double cpu(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 typedef struct {
   size_t n;
   double *pos, *vel, *omega, *rad;
@@ -71,7 +79,7 @@ static int load(const char *path, scene *s) {
   } while (0)
 
 typedef struct {
-  double ns, bytes, split[3], pairs, contacts, rebuilds;
+  double ns, cpu_ns, bytes, split[3], pairs, contacts, rebuilds;
 } result;
 
 /* The column20k scene as the file header describes it: walls at x = 0, x =
@@ -113,15 +121,16 @@ static result run(const scene *s, double x_right, int threads, int rolling, long
   CHECK(granula_particles_set(ps, GRANULA_P_OMEGA, 0, (int64_t)s->n, s->omega));
   free(mats);
   CHECK(granula_particles_step(ps, 1)); /* setup outside the timing */
-  double t0 = now();
+  double t0 = now(), c0 = cpu();
   CHECK(granula_particles_step(ps, steps));
-  double t1 = now();
+  double t1 = now(), c1 = cpu();
   result r;
   int64_t n;
   granula_particles_count(ps, &n);
   int64_t mem;
   granula_ctx_memory(ctx, &mem, NULL);
   r.ns = (t1 - t0) * 1e9 / ((double)n * (double)steps);
+  r.cpu_ns = (c1 - c0) * 1e9 / ((double)n * (double)steps);
   r.bytes = (double)mem / (double)n;
   granula_particles_measure(ps, GRANULA_M_TIMING, r.split);
   granula_particles_measure(ps, GRANULA_M_NEIGHBOR_PAIRS, &r.pairs);
@@ -143,8 +152,8 @@ int main(int argc, char **argv) {
   const char *files[2] = {"column20k_flow.txt", "column20k_packed.txt"};
   const double xr[2] = {0.12, 0.04};
   printf("granula %s DEM bench: %ld steps per case, best of %d; ns per particle-step\n", granula_version_string(), steps, repeat);
-  printf("%-8s %-8s %3s %9s %9s %8s | split %%: %5s %5s %5s | %6s %6s %5s\n", "state", "rolling", "thr", "ns/p-step", "B/particle",
-         "speedup", "neigh", "contact", "integ", "pairs/p", "cont/p", "rebld");
+  printf("%-8s %-8s %3s %9s %9s %9s %8s | split %%: %5s %5s %5s | %6s %6s %5s\n", "state", "rolling", "thr", "ns/p-step",
+         "cpu-ns", "B/particle", "speedup", "neigh", "contact", "integ", "pairs/p", "cont/p", "rebld");
   for (int f = 0; f < 2; f++) {
     char path[4096];
     snprintf(path, sizeof path, "%s/%s", dir, files[f]);
@@ -166,8 +175,8 @@ int main(int argc, char **argv) {
         }
         if (thr == 1) ns1 = best.ns;
         double tot = best.split[0] + best.split[1] + best.split[2];
-        printf("%-8s %-8s %3d %9.1f %9.0f %8s | split %%: %5.1f %5.1f %5.1f | %6.2f %6.2f %5.0f\n", f == 0 ? "flow" : "packed",
-               roll ? "on" : "off", thr, best.ns, best.bytes,
+        printf("%-8s %-8s %3d %9.1f %9.1f %9.0f %8s | split %%: %5.1f %5.1f %5.1f | %6.2f %6.2f %5.0f\n",
+               f == 0 ? "flow" : "packed", roll ? "on" : "off", thr, best.ns, best.cpu_ns, best.bytes,
                thr == 2 && ns1 > 0 ? (snprintf(tag, sizeof tag, "%.2f", ns1 / best.ns), tag) : "-", 100 * best.split[0] / tot,
                100 * best.split[1] / tot, 100 * best.split[2] / tot, best.pairs / (double)s.n, best.contacts / (double)s.n,
                best.rebuilds);

@@ -45,7 +45,9 @@ GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, g
   double *restrict hsout = ps->hs[nx_];
   const double *restrict hrin = ROLL ? ps->hr[c] : NULL;
   double *restrict hrout = ROLL ? ps->hr[nx_] : NULL;
-  double *restrict re = ps->react[nx_];
+  double *restrict re = ps->rreact;
+  unsigned char *restrict rfl = ps->rflag;
+  const int32_t *restrict rpos = ps->revpos;
   const double *restrict hdin = DAMP ? ps->hd[c] : NULL;
   double *restrict hdout = DAMP ? ps->hd[nx_] : NULL;
   const double *restrict whdin = ps->whd[c];
@@ -73,6 +75,15 @@ GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, g
     const gr_pair *restrict row = pt + (int64_t)mat[i] * nm;
     double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0, diss = 0, wwork = 0;
 
+#if defined(__GNUC__)
+    /* histories of the pairs of a particle a few ahead */
+    if (i + 4 < end) {
+      const int64_t kk = pf[i + 4];
+      __builtin_prefetch(hsin + 3 * kk);
+      __builtin_prefetch(tin + kk);
+      if (ROLL) __builtin_prefetch(hrin + 3 * kk);
+    }
+#endif
     for (int64_t k = pf[i]; k < pf[i + 1]; k++) {
       const int64_t j = pj[k];
       const double dx = xi - x[4 * j], dy = yi - x[4 * j + 1], dz = zi - x[4 * j + 2];
@@ -216,7 +227,9 @@ GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, g
       tx += tix;
       ty += tiy;
       tz += tiz;
-      double *restrict o = re + 6 * k;
+      const int64_t q = rpos[k];
+      rfl[q] = 1;
+      double *restrict o = re + 6 * q;
       o[0] = -Fx;
       o[1] = -Fy;
       o[2] = -Fz;

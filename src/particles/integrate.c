@@ -67,7 +67,7 @@ int granula__ps_commit(granula_particles *ps, const char *fn) {
   double rmax = 0;
   for (int64_t s = 0; s < ps->nlocal; s++) rmax = fmax(rmax, ps->x[ps->cur][4 * s + 3]);
   ps->rmax = rmax;
-  ps->skin = ps->skin_user > 0 ? ps->skin_user : 0.1 * 2.0 * rmax;
+  ps->skin = ps->skin_user > 0 ? ps->skin_user : 0.05 * 2.0 * rmax;
   ps->cutoff_max = 2.0 * rmax + ps->skin;
   ps->dt_crit = critical_step(ps);
   st = granula__periodic_check(ps, fn);
@@ -181,9 +181,9 @@ static void drift_fn(void *arg, int64_t b, int64_t e, int worker) {
 GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, const int FLUID, const int KICK) {
   const int c = ps->cur, n = c ^ 1;
   const int o = KICK ? n : c; /* buffer holding this evaluation */
-  const unsigned char *restrict touch = ps->touch[n];
-  const double *restrict re = ps->react[n];
-  const int64_t *restrict rf = ps->rfirst, *restrict rp = ps->rpair;
+  unsigned char *restrict rfl = ps->rflag;
+  const double *restrict re = ps->rreact;
+  const int64_t *restrict rf = ps->rfirst;
   const double *restrict fown = ps->fown, *restrict town = ps->town;
   const double *restrict mass = ps->mass, *restrict im = ps->inv_mass, *restrict ii = ps->inv_inertia;
   double *restrict F = ps->f[o], *restrict T = ps->t[o];
@@ -192,12 +192,19 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
   const double gx = ps->g[0], gy = ps->g[1], gz = ps->g[2];
   const double h = 0.5 * ps->dt;
   for (int64_t s = b; s < e; s++) {
+#if defined(__GNUC__)
+    /* the reactions of a particle a few ahead: a sparse sequential stream */
+    if (s + 8 < e) {
+      __builtin_prefetch(re + 6 * rf[s + 8]);
+      __builtin_prefetch(re + 6 * rf[s + 8] + 8);
+    }
+#endif
     double fx = fown[3 * s], fy = fown[3 * s + 1], fz = fown[3 * s + 2];
     double tx = town[3 * s], ty = town[3 * s + 1], tz = town[3 * s + 2];
     for (int64_t q = rf[s]; q < rf[s + 1]; q++) {
-      const int64_t k = rp[q];
-      if (!touch[k]) continue;
-      const double *restrict r = re + 6 * k;
+      if (!rfl[q]) continue;
+      rfl[q] = 0;
+      const double *restrict r = re + 6 * q;
       fx += r[0];
       fy += r[1];
       fz += r[2];
@@ -324,7 +331,10 @@ static void setup_forces(granula_particles *ps, int forces) {
   granula__parallel_for(ps->ctx, ps->ntasks, 1, force_fn, &a);
   ps->contacts_valid = 1;
   ps->rbuf = n;
-  if (!forces) return;
+  if (!forces) {
+    ps->rflag_dirty = 1;
+    return;
+  }
   granula__parallel_for(ps->ctx, ps->nlocal, 256, gather_fn, &a);
   ps->forces_valid = 1;
 }
@@ -428,13 +438,20 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
     double t1 = granula__now();
     ps->t_integ += t1 - t0;
     ps->kdt = ps->dt;
+    if (ps->rflag_dirty) {
+      memset(ps->rflag, 0, (size_t)ps->npairs + 1);
+      ps->rflag_dirty = 0;
+    }
     granula__parallel_for(ctx, ps->ntasks, 1, force_fn, &a);
     double t2 = granula__now();
     ps->t_force += t2 - t1;
     granula__parallel_for(ctx, ps->nlocal, 256, gather_fn, &a);
     ps->t_integ += granula__now() - t2;
     int bad = find_bad(ps);
-    if (bad >= 0) return unstable_message(ps, fn, bad);
+    if (bad >= 0) {
+      ps->contacts_valid = 0; /* the reactions are those of the rejected step */
+      return unstable_message(ps, fn, bad);
+    }
     wall_forces(ps, n);
     ps->cur = n;
     ps->rbuf = n;

@@ -285,7 +285,7 @@ int granula_particles_get_contacts(const granula_particles *cps, int64_t first, 
       int touch = ps->touch[b][k];
       double sg = ps->id[i] == r->a ? 1.0 : -1.0; /* +1: owner is the lower id */
       for (int d = 0; d < 3; d++) {
-        double fo = touch ? -ps->react[b][6 * k + d] : 0.0; /* force on the owner */
+        double fo = touch ? -ps->rreact[6 * (int64_t)ps->revpos[k] + d] : 0.0; /* force on the owner */
         F[d] = sg * fo;
         cp[d] = x[4 * i + d] - (x[4 * i + 3] - 0.5 * delta) * nrm[d];
         double bo = x[4 * j + d] - x[4 * i + d]; /* owner -> partner */

@@ -104,14 +104,14 @@ static const gr_carry *carry_find(const granula_particles *ps, int64_t mask, int
 /* ------------------------------------------------------------------ storage */
 
 static int grow_pairs(granula_particles *ps, int64_t need) {
-  void **arr[11] = {(void **)&ps->pj,      (void **)&ps->touch[0], (void **)&ps->touch[1], (void **)&ps->hs[0],
-                    (void **)&ps->hs[1],   (void **)&ps->react[0], (void **)&ps->react[1], (void **)&ps->hr[0],
-                    (void **)&ps->hr[1],   (void **)&ps->hd[0],    (void **)&ps->hd[1]};
-  size_t el[11] = {sizeof(int32_t),    1, 1, 3 * sizeof(double), 3 * sizeof(double), 6 * sizeof(double), 6 * sizeof(double),
-                   3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double)};
-  int on[11] = {1, 1, 1, 1, 1, 1, 1, ps->use_rolling, ps->use_rolling, ps->use_damping, ps->use_damping};
+  void **arr[12] = {(void **)&ps->pj,      (void **)&ps->touch[0], (void **)&ps->touch[1], (void **)&ps->hs[0],
+                    (void **)&ps->hs[1],   (void **)&ps->rreact,   (void **)&ps->rflag,    (void **)&ps->hr[0],
+                    (void **)&ps->hr[1],   (void **)&ps->hd[0],    (void **)&ps->hd[1],    (void **)&ps->revpos};
+  size_t el[12] = {sizeof(int32_t),    1, 1, 3 * sizeof(double), 3 * sizeof(double), 6 * sizeof(double), 1,
+                   3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), sizeof(int32_t)};
+  int on[12] = {1, 1, 1, 1, 1, 1, 1, ps->use_rolling, ps->use_rolling, ps->use_damping, ps->use_damping, 1};
   int complete = ps->pj != NULL;
-  for (int i = 0; i < 11; i++) {
+  for (int i = 0; i < 12; i++) {
     if (!on[i] && *arr[i]) {
       granula__free(ps->ctx, *arr[i]);
       *arr[i] = NULL;
@@ -120,8 +120,9 @@ static int grow_pairs(granula_particles *ps, int64_t need) {
   }
   if (need <= ps->cap_pairs && complete) return GRANULA_OK;
   int64_t nc = ps->cap_pairs > 0 ? ps->cap_pairs : 1024;
-  while (nc < need) nc = nc + nc / 2;
-  for (int i = 0; i < 11; i++) {
+  while (nc < need) nc = nc + nc / 4 + 1024;
+  if (nc > INT32_MAX) return GRANULA_E_NOMEM;
+  for (int i = 0; i < 12; i++) {
     if (!on[i]) continue;
     void *q = granula__realloc(ps->ctx, *arr[i], (size_t)nc * el[i]);
     if (!q) return GRANULA_E_NOMEM;
@@ -248,6 +249,71 @@ static int bin_items(granula_particles *ps, int64_t n, const char *fn) {
   return GRANULA_OK;
 }
 
+/* ------------------------------------------------------------------ pair rows */
+
+typedef struct {
+  granula_particles *ps;
+  int fill; /* 0: count into pfirst[i]; 1: write pj from pfirst[i] */
+} row_arg;
+
+/* The half-list row of owner i: partners j > i (owned) or ghosts whose
+ * source id is larger, within R_i + R_j + skin, in ascending slot order. */
+static void rows_fn(void *arg, int64_t begin, int64_t end, int worker) {
+  (void)worker;
+  row_arg *ra = arg;
+  granula_particles *ps = ra->ps;
+  const double *restrict x = ps->x[ps->cur];
+  const int64_t *restrict id = ps->id;
+  const int64_t *restrict cf = ps->cell_first;
+  const int32_t *restrict items = ps->cell_items;
+  const double skin = ps->skin;
+  const int64_t n = ps->nlocal, gx = ps->gn[0], gy = ps->gn[1], gz = ps->gn[2];
+  int32_t *restrict pj = ps->pj;
+  for (int64_t i = begin; i < end; i++) {
+    const double xi = x[4 * i], yi = x[4 * i + 1], zi = x[4 * i + 2], ri = x[4 * i + 3];
+    const int64_t ix = cell_coord(xi, ps->glo[0], ps->ginv, gx), iy = cell_coord(yi, ps->glo[1], ps->ginv, gy),
+                  iz = cell_coord(zi, ps->glo[2], ps->ginv, gz);
+    int64_t a = ra->fill ? ps->pfirst[i] : 0, np = a;
+    for (int64_t cz = iz - 1; cz <= iz + 1; cz++) {
+      if (cz < 0 || cz >= gz) continue;
+      for (int64_t cy = iy - 1; cy <= iy + 1; cy++) {
+        if (cy < 0 || cy >= gy) continue;
+        for (int64_t cx = ix - 1; cx <= ix + 1; cx++) {
+          if (cx < 0 || cx >= gx) continue;
+          const int64_t c = cx + gx * (cy + gy * cz);
+          for (int64_t q = cf[c]; q < cf[c + 1]; q++) {
+            const int64_t j = items[q];
+            if (j < n) {
+              if (j <= i) continue;
+            } else if (!(id[i] < id[j])) {
+              continue;
+            }
+            const double dx = xi - x[4 * j], dy = yi - x[4 * j + 1], dz = zi - x[4 * j + 2];
+            const double rc = ri + x[4 * j + 3] + skin;
+            if (dx * dx + dy * dy + dz * dz >= rc * rc) continue;
+            if (ra->fill) pj[np] = (int32_t)j;
+            np++;
+          }
+        }
+      }
+    }
+    if (!ra->fill) {
+      ps->pfirst[i] = np;
+      continue;
+    }
+    /* deterministic order inside the row: ascending partner slot */
+    for (int64_t u = a + 1; u < np; u++) {
+      const int32_t v = pj[u];
+      int64_t w = u - 1;
+      while (w >= a && pj[w] > v) {
+        pj[w + 1] = pj[w];
+        w--;
+      }
+      pj[w + 1] = v;
+    }
+  }
+}
+
 /* ------------------------------------------------------------------ rebuild */
 
 static void remove_lost(granula_particles *ps, unsigned char *keep) {
@@ -334,58 +400,22 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
       granula__grow(ps->ctx, (void **)&ps->rfirst, &ps->cap_rfirst, n + 1, sizeof(int64_t)) ||
       granula__grow(ps->ctx, (void **)&ps->wfirst, &ps->cap_wfirst, n + 1, sizeof(int64_t)))
     return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the neighbour list", fn);
-  if (grow_pairs(ps, 8 * n + 16)) return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the neighbour list", fn);
-  const double *x = ps->x[ps->cur];
-  const int64_t *id = ps->id;
-  double skin = ps->skin;
+  /* count pass (parallel), prefix sum, fill pass (parallel): rows are
+   * independent, so the list is the same for any thread count */
+  row_arg ra = {ps, 0};
+  granula__parallel_for(ps->ctx, n, 256, rows_fn, &ra);
   int64_t np = 0;
-  int64_t gx = ps->gn[0], gy = ps->gn[1], gz = ps->gn[2];
   for (int64_t i = 0; i < n; i++) {
+    int64_t cnt = ps->pfirst[i];
     ps->pfirst[i] = np;
-    const double xi = x[4 * i], yi = x[4 * i + 1], zi = x[4 * i + 2], ri = x[4 * i + 3];
-    int64_t ix = cell_coord(xi, ps->glo[0], ps->ginv, gx), iy = cell_coord(yi, ps->glo[1], ps->ginv, gy),
-            iz = cell_coord(zi, ps->glo[2], ps->ginv, gz);
-    for (int64_t cz = iz - 1; cz <= iz + 1; cz++) {
-      if (cz < 0 || cz >= gz) continue;
-      for (int64_t cy = iy - 1; cy <= iy + 1; cy++) {
-        if (cy < 0 || cy >= gy) continue;
-        for (int64_t cx = ix - 1; cx <= ix + 1; cx++) {
-          if (cx < 0 || cx >= gx) continue;
-          int64_t c = cx + gx * (cy + gy * cz);
-          for (int64_t q = ps->cell_first[c]; q < ps->cell_first[c + 1]; q++) {
-            int64_t j = ps->cell_items[q];
-            if (j < n) {
-              if (j <= i) continue;
-            } else if (!(id[i] < id[j])) {
-              continue;
-            }
-            double dx = xi - x[4 * j], dy = yi - x[4 * j + 1], dz = zi - x[4 * j + 2];
-            double rc = ri + x[4 * j + 3] + skin;
-            if (dx * dx + dy * dy + dz * dz >= rc * rc) continue;
-            if (np >= ps->cap_pairs && grow_pairs(ps, np + 1))
-              return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the neighbour list", fn);
-            ps->pj[np++] = (int32_t)j;
-          }
-        }
-      }
-    }
-    /* deterministic order inside the row: ascending partner slot */
-    int64_t a = ps->pfirst[i];
-    for (int64_t u = a + 1; u < np; u++) {
-      int32_t v = ps->pj[u];
-      int64_t w = u - 1;
-      while (w >= a && ps->pj[w] > v) {
-        ps->pj[w + 1] = ps->pj[w];
-        w--;
-      }
-      ps->pj[w + 1] = v;
-    }
+    np += cnt;
   }
   ps->pfirst[n] = np;
+  if (grow_pairs(ps, np + 16)) return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the neighbour list", fn);
+  ra.fill = 1;
+  granula__parallel_for(ps->ctx, n, 256, rows_fn, &ra);
   ps->npairs = np;
   /* 5. reverse list: pairs whose partner is slot p or an image of p */
-  if (granula__grow(ps->ctx, (void **)&ps->rpair, &ps->cap_rpair, np + 1, sizeof(int64_t)))
-    return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the reverse list", fn);
   int64_t *rf = ps->rfirst;
   memset(rf, 0, (size_t)(n + 1) * sizeof(int64_t));
   for (int64_t k = 0; k < np; k++) {
@@ -400,13 +430,15 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
     for (int64_t k = 0; k < np; k++) {
       int64_t j = ps->pj[k];
       int64_t tgt = j < n ? j : ps->ghost_src[j - n];
-      ps->rpair[fill[tgt]++] = k;
+      ps->revpos[k] = (int32_t)fill[tgt]++;
     }
   }
   /* 6. wall list */
   st = wall_list(ps, fn);
   if (st) return st;
   /* 7. carried histories into the new slots */
+  const int64_t *id = ps->id;
+  const double *x = ps->x[ps->cur];
   int64_t mask = 0;
   if (ps->have_carry && ps->ncarry > 0) {
     st = carry_hash(ps, fn, &mask);
@@ -423,7 +455,6 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
         if (ps->hr[c]) ps->hr[c][3 * k + d] = e ? sg * e->r[d] : 0.0;
         if (ps->hd[c]) ps->hd[c][3 * k + d] = e ? sg * e->fd[d] : 0.0;
       }
-      for (int d = 0; d < 6; d++) ps->react[c][6 * k + d] = 0.0;
     }
     for (int64_t k = ps->wfirst[i]; k < ps->wfirst[i + 1]; k++) {
       const gr_carry *e = ps->ncarry ? carry_find(ps, mask, id[i], -1 - (int64_t)ps->wj[k]) : NULL;
@@ -444,6 +475,8 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
   ps->ncarry = 0;
   ps->list_valid = 1;
   ps->contacts_valid = 0; /* reactions are recomputed on demand */
+  memset(ps->rflag, 0, (size_t)np + 1);
+  ps->rflag_dirty = 0;
   ps->rbuf = ps->cur;
   ps->rebuilds++;
   granula__partition(ps);

@@ -217,14 +217,15 @@ int granula_particles_destroy(granula_particles *ps) {
     granula__free(ctx, ps->hr[b]);
     granula__free(ctx, ps->hd[b]);
     granula__free(ctx, ps->whd[b]);
-    granula__free(ctx, ps->react[b]);
     granula__free(ctx, ps->wtouch[b]);
     granula__free(ctx, ps->whs[b]);
     granula__free(ctx, ps->whr[b]);
     granula__free(ctx, ps->wreact[b]);
   }
   granula__free(ctx, ps->rfirst);
-  granula__free(ctx, ps->rpair);
+  granula__free(ctx, ps->rreact);
+  granula__free(ctx, ps->rflag);
+  granula__free(ctx, ps->revpos);
   granula__free(ctx, ps->wfirst);
   granula__free(ctx, ps->wj);
   granula__free(ctx, ps->cell_first);

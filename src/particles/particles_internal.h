@@ -168,10 +168,12 @@ struct granula_particles {
   double *hs[2];       /* 3 per pair tangential spring force on the owner */
   double *hr[2];       /* 3 per pair rolling moment on the owner (only if rolling) */
   double *hd[2];       /* 3 per pair damping force on the owner (only if damping; energy bookkeeping) */
-  double *react[2];    /* 6 per pair: force, torque on the partner */
+  double *rreact;      /* 6 per pair, in reverse-list order: force, torque on the partner */
+  unsigned char *rflag; /* per pair, reverse-list order: reaction written this step */
+  int32_t *revpos;     /* position of pair k in the reverse list */
+  int rflag_dirty;     /* rflag left set by a kernel pass without gather */
   int64_t *rfirst;     /* reverse list: nlocal + 1 */
-  int64_t *rpair;      /* pair indices whose partner is (an image of) this slot */
-  int64_t cap_pfirst, cap_rfirst, cap_wfirst, cap_rpair;
+  int64_t cap_pfirst, cap_rfirst, cap_wfirst;
   /* wall list: per owner slot */
   int64_t nwpairs, cap_wpairs;
   int64_t *wfirst;     /* nlocal + 1 */
