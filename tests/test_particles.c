@@ -318,7 +318,7 @@ START_TEST(steady_state_no_alloc) {
   granula_ctx *c;
   ck_assert_int_eq(granula_ctx_create(gr_fail_alloc_fn, &a, &c), GRANULA_OK);
   granula_particles *ps = scene(c, 100, 1, 1, NULL);
-  GR_OK(c, granula_particles_step(ps, 3000));
+  GR_OK(c, granula_particles_step(ps, 10000)); /* the bed settles; buffers reach their size */
   long before = a.count;
   GR_OK(c, granula_particles_step(ps, 3000));
   double rb = measure(ps, GRANULA_M_REBUILDS);

@@ -73,8 +73,14 @@ int granula__extract_history(granula_particles *ps, const char *fn) {
 static int carry_hash(granula_particles *ps, const char *fn, int64_t *mask_out) {
   int64_t cap = 16;
   while (cap < 2 * ps->ncarry + 2) cap *= 2;
-  if (granula__grow(ps->ctx, (void **)&ps->hash, &ps->cap_hash, cap, sizeof(int64_t)))
-    return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the contact-history table", fn);
+  if (cap > ps->cap_hash || !ps->hash) {
+    /* powers of two, with one doubling of headroom */
+    int64_t *h = granula__realloc(ps->ctx, ps->hash, (size_t)(2 * cap) * sizeof(int64_t));
+    if (!h) return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the contact-history table", fn);
+    ps->hash = h;
+    ps->cap_hash = 2 * cap;
+  }
+  cap = ps->cap_hash; /* use the whole table: fewer probes */
   int64_t mask = cap - 1;
   for (int64_t h = 0; h < cap; h++) ps->hash[h] = -1;
   for (int64_t e = 0; e < ps->ncarry; e++) {

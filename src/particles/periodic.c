@@ -17,10 +17,13 @@
 /* Append ghost slots built from records (periodic images of local slots). */
 static int ghost_import(granula_particles *ps, const gr_ghost_rec *rec, int64_t n, const char *fn) {
   int64_t base = ps->nlocal + ps->nghost;
+  /* headroom: the ghost count fluctuates as particles move */
+  int64_t want = ps->nghost + n, room = want + want / 4 + ps->nlocal / 8 + 64;
   if (granula__ps_grow_all(ps, base + n) ||
-      granula__grow(ps->ctx, (void **)&ps->ghost_src, &ps->cap_ghost, ps->nghost + n, sizeof(int64_t)))
+      (want > ps->cap_ghost && granula__grow(ps->ctx, (void **)&ps->ghost_src, &ps->cap_ghost, room, sizeof(int64_t))))
     return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for %lld ghost particles", fn, (long long)(ps->nghost + n));
-  if (granula__grow(ps->ctx, (void **)&ps->ghost_shift, &ps->cap_ghost_shift, ps->nghost + n, 3 * sizeof(double)))
+  if (want > ps->cap_ghost_shift &&
+      granula__grow(ps->ctx, (void **)&ps->ghost_shift, &ps->cap_ghost_shift, room, 3 * sizeof(double)))
     return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for ghost shifts", fn);
   int c = ps->cur;
   for (int64_t k = 0; k < n; k++) {
