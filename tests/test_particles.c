@@ -723,6 +723,33 @@ START_TEST(mixing_and_override) {
 }
 END_TEST
 
+/* A fixed grain behind a wall plane (rough floor under a gate) and two
+ * overlapping fixed grains do nothing; a free grain behind the plane at
+ * build time is on the far side and ignores it. */
+START_TEST(fixed_and_far_side) {
+  granula_ctx *c = gr_ctx();
+  int m;
+  granula_particles *ps = new_ps(c, &m);
+  double pos[12] = {0.0005, 0, 0, 0.0012, 0, 0, 0.01, 0, 0, -0.0005, 0.01, 0}, r[4] = {1e-3, 1e-3, 1e-3, 1e-3};
+  int mat[4] = {m, m, m, m};
+  int64_t ids[4];
+  GR_OK(c, granula_particles_add(ps, 4, pos, NULL, r, mat, ids));
+  GR_OK(c, granula_particles_set_fixed(ps, 2, ids, 1));
+  int w;
+  double p0[3] = {0.001, 0, 0}, nx[3] = {-1, 0, 0};
+  GR_OK(c, granula_particles_add_wall(ps, p0, nx, m, &w)); /* fixed 0 and 1 straddle or lie behind it */
+  GR_OK(c, granula_particles_step(ps, 100));
+  double f[3];
+  GR_OK(c, granula_particles_wall_force(ps, w, f));
+  ck_assert(f[0] == 0 && f[1] == 0 && f[2] == 0);
+  double v[3];
+  GR_OK(c, granula_particles_get(ps, GRANULA_P_VELOCITY, 2, 1, v)); /* id 2: behind the plane, free, untouched */
+  ck_assert(v[0] == 0 && v[1] == 0 && v[2] == 0);
+  granula_particles_destroy(ps);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
 Suite *granula_suite_particles(void);
 Suite *granula_suite_particles(void) {
   Suite *s = suite_create("particles");
@@ -742,6 +769,7 @@ Suite *granula_suite_particles(void) {
   tcase_add_test(t, drag_exact);
   tcase_add_test(t, floor_weight_linear_hertz);
   tcase_add_test(t, mixing_and_override);
+  tcase_add_test(t, fixed_and_far_side);
   suite_add_tcase(s, t);
   return s;
 }

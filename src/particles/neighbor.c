@@ -157,10 +157,11 @@ static int grow_wpairs(granula_particles *ps, int64_t need) {
   return GRANULA_OK;
 }
 
-/* Wall list: for each owned slot the active walls whose plane is within
- * R + skin in front of the centre (and not more than R behind it: a centre
- * behind the plane is a particle that passed through, caught as a runaway
- * overlap by the kernel). */
+/* Wall list: for each free owned slot the active walls whose plane is
+ * within R + skin in front of its centre.  A particle whose centre is behind
+ * a plane at build time is on the far side and never interacts with it; one
+ * that crosses the plane between builds is caught by the kernel as a
+ * runaway overlap (delta > R/2). */
 static int wall_list(granula_particles *ps, const char *fn) {
   int64_t n = ps->nlocal, m = 0;
   const double *x = ps->x[ps->cur];
@@ -168,13 +169,14 @@ static int wall_list(granula_particles *ps, const char *fn) {
   for (int64_t i = 0; i < n; i++) {
     ps->wfirst[i] = m;
     double r = x[4 * i + 3];
+    if (ps->fixed[i]) continue; /* a fixed particle never feels a wall */
     for (int w = 0; w < ps->nwall; w++) {
       const gr_wall *wl = &ps->wall[w];
       if (!wl->active) continue;
       double p[3];
       granula__wall_point(ps, wl, ps->time, p);
       double d = (x[4 * i] - p[0]) * wl->n[0] + (x[4 * i + 1] - p[1]) * wl->n[1] + (x[4 * i + 2] - p[2]) * wl->n[2];
-      if (d >= r + ps->skin || d <= -r) continue;
+      if (d >= r + ps->skin || d <= 0) continue;
       if (m >= ps->cap_wpairs && grow_wpairs(ps, m + 1))
         return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the wall list", fn);
       ps->wj[m++] = (int32_t)w;
@@ -273,12 +275,14 @@ static void rows_fn(void *arg, int64_t begin, int64_t end, int worker) {
   const int64_t *restrict cf = ps->cell_first;
   const int32_t *restrict items = ps->cell_items;
   const double skin = ps->skin;
+  const double *restrict im = ps->inv_mass; /* 0 for fixed particles (and their images) */
   const int64_t n = ps->nlocal, gx = ps->gn[0], gy = ps->gn[1], gz = ps->gn[2];
   int32_t *restrict pj = ps->pj;
   for (int64_t i = begin; i < end; i++) {
     const double xi = x[4 * i], yi = x[4 * i + 1], zi = x[4 * i + 2], ri = x[4 * i + 3];
     const int64_t ix = cell_coord(xi, ps->glo[0], ps->ginv, gx), iy = cell_coord(yi, ps->glo[1], ps->ginv, gy),
                   iz = cell_coord(zi, ps->glo[2], ps->ginv, gz);
+    const int fixed_i = im[i] == 0.0;
     int64_t a = ra->fill ? ps->pfirst[i] : 0, np = a;
     for (int64_t cz = iz - 1; cz <= iz + 1; cz++) {
       if (cz < 0 || cz >= gz) continue;
@@ -294,6 +298,7 @@ static void rows_fn(void *arg, int64_t begin, int64_t end, int worker) {
             } else if (!(id[i] < id[j])) {
               continue;
             }
+            if (fixed_i && im[j] == 0.0) continue; /* two fixed particles: no contact */
             const double dx = xi - x[4 * j], dy = yi - x[4 * j + 1], dz = zi - x[4 * j + 2];
             const double rc = ri + x[4 * j + 3] + skin;
             if (dx * dx + dy * dy + dz * dz >= rc * rc) continue;
