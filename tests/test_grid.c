@@ -466,6 +466,42 @@ START_TEST(porosity_step) {
 }
 END_TEST
 
+/* Permeameter (thesis Ch. 6.1): a column of porous sample (n = 0.45, Darcy
+ * resistance beta) between a pressure inlet on top and a pressure outlet at
+ * the bottom, gravity along -z, slip side walls.  Steady Darcy flow:
+ * n dp/dz = n rho g_z - beta u, u = q / n, so the superficial velocity is
+ * q = n^2 (rho g_z - dp/dz) / beta, with dp/dz = (p_top - p_bot) / H (both
+ * pressures at the faces).  Only the convective term (zero in 1-D steady
+ * flow) and the solver tolerance separate the scheme from this: 1e-8. */
+START_TEST(permeameter) {
+  granula_ctx *c = gr_ctx();
+  int nz = 20;
+  double H = 0.05, n = 0.45, beta = 4.0e5, rho = 1000.0, gz = -9.81;
+  granula_grid *g = mkgrid(c, 3, 3, nz, 0.0075, 0.0075, H);
+  for (int f = 0; f < 4; f++) GR_OK(c, granula_grid_set_bc(g, f, GRANULA_BC_SLIP, NULL));
+  double ptop[3] = {1000.0 + rho * 9.81 * H, 0, 0}, pbot[3] = {0, 0, 0}; /* 1 kPa excess head on top */
+  GR_OK(c, granula_grid_set_bc(g, 5, GRANULA_BC_PRESSURE, ptop));
+  GR_OK(c, granula_grid_set_bc(g, 4, GRANULA_BC_OUTFLOW, pbot));
+  double grav[3] = {0, 0, gz}, nn[1] = {n}, bb[1] = {beta};
+  GR_OK(c, granula_grid_set_gravity(g, grav));
+  set_uniform(c, g, GRANULA_G_POROSITY, 1, nn);
+  set_uniform(c, g, GRANULA_G_EXCHANGE, 1, bb);
+  GR_OK(c, granula_grid_set_timestep(g, 1e-3));
+  run_steady(c, g, 20, 1e-12, 4000);
+  double q = n * n * (rho * gz - (ptop[0] - pbot[0]) / H) / beta; /* < 0: downward */
+  double *u = field(g, GRANULA_G_VELOCITY, 3), err = 0;
+  for (int64_t m = 0; m < ncells(g); m++) err = fmax(err, fabs(n * u[3 * m + 2] - q) / fabs(q));
+  double fout;
+  GR_OK(c, granula_grid_boundary_flux(g, 4, &fout));
+  fprintf(stderr, "grid: permeameter q = %.6e m/s (Darcy %.6e), max rel. error %.2e\n", u[2] * n, q, err);
+  ck_assert_msg(err < 1e-8, "err %g", err);
+  ck_assert(gr_reldiff(fout, -rho * q * 0.0075 * 0.0075) < 1e-8);
+  free(u);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
 /* A prescribed porosity n(z, t) = 0.6 + 0.2 sin(w t) z / H in a column with a
  * closed bottom and an open top: continuity demands the superficial
  * velocity n w(z) = -int_0^z dn/dt, which the solver must meet with
@@ -518,6 +554,86 @@ START_TEST(moving_porosity) {
   ck_assert_msg(maxerr < 1e-9 * maxflux, "err %g", maxerr);
   free(por);
   free(pold);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
+/* Lid-driven cavity at Re = 100 (all-Neumann pressure, convection-driven):
+ * extremes of u on the vertical and of v on the horizontal centre line
+ * against Ghia, Ghia & Shin (1982): u_min = -0.21090, v_max = 0.17527,
+ * v_min = -0.24533.  With the van Leer scheme on 32^2 cells the measured
+ * deviations are 0.2 %, 0.4 % and 1.0 %; tolerance 3 % (first-order upwind
+ * misses by ~10 %, so this also tests the TVD correction). */
+START_TEST(lid_driven_cavity) {
+  granula_ctx *c = gr_ctx();
+  int N = 32;
+  granula_grid *g = mkgrid(c, N, N, 1, 1.0, 1.0, 1.0 / N);
+  periodic(c, g, 2);
+  double lid[3] = {1.0, 0, 0};
+  GR_OK(c, granula_grid_set_bc(g, 3, GRANULA_BC_NOSLIP, lid));
+  GR_OK(c, granula_grid_set_fluid(g, 1.0, 0.01));
+  GR_OK(c, granula_grid_set_timestep(g, 0.5 / N));
+  run_steady(c, g, 100, 1e-7, 4000);
+  double *u = field(g, GRANULA_G_VELOCITY, 3), umin = 1, vmax = -1, vmin = 1;
+  for (int j = 0; j < N; j++) umin = fmin(umin, 0.5 * (u[3 * (N / 2 - 1 + N * j)] + u[3 * (N / 2 + N * j)]));
+  for (int i = 0; i < N; i++) {
+    double v = 0.5 * (u[3 * (i + N * (N / 2 - 1)) + 1] + u[3 * (i + N * (N / 2)) + 1]);
+    vmax = fmax(vmax, v);
+    vmin = fmin(vmin, v);
+  }
+  fprintf(stderr, "grid: cavity Re 100: u_min %.4f v_max %.4f v_min %.4f (Ghia -0.2109 0.1753 -0.2453)\n", umin, vmax, vmin);
+  ck_assert(gr_reldiff(umin, -0.21090) < 0.03 && gr_reldiff(vmax, 0.17527) < 0.03 && gr_reldiff(vmin, -0.24533) < 0.03);
+  free(u);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
+/* A settling (compacting) bed drives excess pore pressure: in the lower half
+ * of a column with a closed bottom and an open top the porosity drops at the
+ * rate r, the expelled fluid (superficial flux q = r z) crosses the bed
+ * against its Darcy resistance beta, and the excess pressure is
+ * p_e(z) = beta r (h_b^2 - z^2) / (2 n^2) in the bed, ~0 above it (no
+ * gravity here, so p is the excess).  The discrete Darcy balance reproduces
+ * this up to the half-cell at the bed surface, beta r h^2 / (8 n^2), i.e.
+ * 0.1 % of the bottom value on 40 cells, and the slow compaction leaves
+ * n and the flow quasi-steady; tolerance 1 %.  Without dn/dt in the pressure
+ * equation p_e would be zero. */
+START_TEST(compacting_bed_pore_pressure) {
+  granula_ctx *c = gr_ctx();
+  int nz = 40;
+  double H = 1.0, hb = 0.5, r = 1e-3, beta = 1e5, dt = 0.05;
+  granula_grid *g = mkgrid(c, 1, 1, nz, 0.025, 0.025, H);
+  periodic(c, g, 0);
+  periodic(c, g, 1);
+  GR_OK(c, granula_grid_set_bc(g, 5, GRANULA_BC_PRESSURE, NULL));
+  double *por = malloc(sizeof(double) * nz), *bet = malloc(sizeof(double) * nz);
+  for (int k = 0; k < nz; k++) {
+    por[k] = (k + 0.5) * H / nz < hb ? 0.5 : 1.0;
+    bet[k] = por[k] < 1 ? beta : 0.0;
+  }
+  GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
+  GR_OK(c, granula_grid_set(g, GRANULA_G_EXCHANGE, bet));
+  GR_OK(c, granula_grid_set_timestep(g, dt));
+  GR_OK(c, granula_grid_step(g, 1));
+  for (int s = 0; s < 10; s++) {
+    for (int k = 0; k < nz; k++)
+      if (por[k] < 1) por[k] -= r * dt;
+    GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
+    GR_OK(c, granula_grid_step(g, 1));
+  }
+  double *p = field(g, GRANULA_G_PRESSURE, 1), n = por[0], pmax = beta * r * hb * hb / (2 * n * n), err = 0;
+  for (int k = 0; k < nz; k++) {
+    double z = (k + 0.5) * H / nz, ex = z < hb ? beta * r * (hb * hb - z * z) / (2 * n * n) : 0.0;
+    err = fmax(err, fabs(p[k] - ex));
+  }
+  fprintf(stderr, "grid: compacting bed excess pore pressure %.4f Pa at the bottom (analytic %.4f), max error %.2e of it\n",
+          p[0], pmax, err / pmax);
+  ck_assert_msg(err < 1e-2 * pmax, "err %g of %g", err, pmax);
+  free(p);
+  free(por);
+  free(bet);
   granula_grid_destroy(g);
   granula_ctx_destroy(c);
 }
@@ -715,9 +831,11 @@ START_TEST(k_epsilon_api) {
     int st = granula_grid_set_turbulence(g2, GRANULA_TURB_K_EPSILON);
     ck_assert(st == GRANULA_OK || st == GRANULA_E_NOMEM);
     if (st == GRANULA_E_NOMEM) ck_assert_int_eq(granula_grid_get(g2, GRANULA_G_K, k), GRANULA_E_STATE);
-    a.budget = -1;
+    /* stepping (laminar or k-epsilon) allocates nothing */
+    a.budget = a.count;
     GR_OK(c2, granula_grid_set_timestep(g2, 0.01));
-    GR_OK(c2, granula_grid_step(g2, 1));
+    GR_OK(c2, granula_grid_step(g2, 2));
+    a.budget = -1;
     granula_grid_destroy(g2);
     granula_ctx_destroy(c2);
     ck_assert_int_eq(a.live, 0);
@@ -742,6 +860,9 @@ Suite *granula_suite_grid(void) {
   tcase_add_test(t, darcy_brinkman);
   tcase_add_test(t, porosity_step);
   tcase_add_test(t, moving_porosity);
+  tcase_add_test(t, permeameter);
+  tcase_add_test(t, compacting_bed_pore_pressure);
+  tcase_add_test(t, lid_driven_cavity);
   tcase_add_test(t, momentum_bookkeeping);
   tcase_add_test(t, threads_bitwise);
   suite_add_tcase(s, t);
