@@ -184,13 +184,16 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
   unsigned char *restrict rfl = ps->rflag;
   const double *restrict re = ps->rreact;
   const int64_t *restrict rf = ps->rfirst;
-  const double *restrict fown = ps->fown, *restrict town = ps->town;
+  const double *restrict own = ps->own;
   const double *restrict mass = ps->mass, *restrict im = ps->inv_mass, *restrict ii = ps->inv_inertia;
   double *restrict F = ps->f[o], *restrict T = ps->t[o];
   double *restrict vn = ps->v[n], *restrict wn = ps->w[n];
   const double *restrict xn = ps->x[n];
   const double gx = ps->g[0], gy = ps->g[1], gz = ps->g[2];
   const double h = 0.5 * ps->dt;
+  const double *restrict dissc = ps->diss[c];
+  double *restrict dissn = ps->diss[n], *restrict wextn = ps->wext[n];
+  const double *restrict wextc = ps->wext[c];
   for (int64_t s = b; s < e; s++) {
 #if defined(__GNUC__)
     /* the reactions of a particle a few ahead: a sparse sequential stream */
@@ -199,8 +202,9 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
       __builtin_prefetch(re + 6 * rf[s + 8] + 8);
     }
 #endif
-    double fx = fown[3 * s], fy = fown[3 * s + 1], fz = fown[3 * s + 2];
-    double tx = town[3 * s], ty = town[3 * s + 1], tz = town[3 * s + 2];
+    const double *restrict o8 = own + 8 * s;
+    double fx = o8[0], fy = o8[1], fz = o8[2];
+    double tx = o8[3], ty = o8[4], tz = o8[5];
     for (int64_t q = rf[s]; q < rf[s + 1]; q++) {
       if (!rfl[q]) continue;
       rfl[q] = 0;
@@ -239,13 +243,13 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     wn[3 * s] = w0;
     wn[3 * s + 1] = w1;
     wn[3 * s + 2] = w2;
-    ps->diss[n][s] = ps->diss[c][s] + ps->dstep[s];
+    dissn[s] = dissc[s] + o8[6];
     if (FLUID) {
-      ps->wext[n][s] += work + ps->wstep[s];
+      wextn[s] += work + o8[7];
       const double cc = ps->dragc[s];
       for (int d = 0; d < 3; d++) ps->ffluid[3 * s + d] = ps->fext[3 * s + d] + cc * (ps->dragu[3 * s + d] - vv[d]);
     } else {
-      ps->wext[n][s] = ps->wext[c][s] + ps->wstep[s];
+      wextn[s] = wextc[s] + o8[7];
     }
     /* non-finite state: the sum is NaN if any term is NaN or infinite */
     const double chk = vv[0] + vv[1] + vv[2] + w0 + w1 + w2 + xn[4 * s] + xn[4 * s + 1] + xn[4 * s + 2];

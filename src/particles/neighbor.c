@@ -372,8 +372,8 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
   if (st) return st;
   ps->nghost = 0;
   int64_t n = ps->nlocal;
-  /* scratch: permutation (8 bytes) and array permute (32 bytes per slot) */
-  size_t need = (size_t)(n + 1) * 32;
+  /* scratch for the array permutation */
+  size_t need = (size_t)(n + 1) * 64; /* the largest per-slot element (8 doubles) */
   if (ps->cap_scratch < need) {
     void *q = granula__realloc(ps->ctx, ps->scratch, need);
     if (!q) return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the spatial sort", fn);

@@ -53,10 +53,7 @@ static int slot_arrays(granula_particles *ps, gr_arr *a) {
   A(ps->id, sizeof(int64_t));
   A(ps->fixed, 1);
   A(ps->xbuild, 3 * sizeof(double));
-  A(ps->fown, 3 * sizeof(double));
-  A(ps->town, 3 * sizeof(double));
-  A(ps->dstep, sizeof(double));
-  A(ps->wstep, sizeof(double));
+  A(ps->own, 8 * sizeof(double));
   A(ps->ncontact, sizeof(int));
   A(ps->rank_id, sizeof(int64_t));
   if (ps->has_fluid) {
@@ -128,7 +125,7 @@ static int ensure_fluid(granula_particles *ps) {
 }
 
 /* Permute local slots: new slot s holds old slot perm[s].  scratch must hold
- * nlocal * 32 bytes. */
+ * nlocal * 64 bytes (the largest element). */
 void granula__ps_permute(granula_particles *ps, const int64_t *perm, void *scratch);
 void granula__ps_permute(granula_particles *ps, const int64_t *perm, void *scratch) {
   gr_arr a[GR_MAXARR];

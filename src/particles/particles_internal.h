@@ -137,10 +137,8 @@ struct granula_particles {
   int64_t *id;      /* cap_all */
   unsigned char *fixed; /* cap_local */
   double *xbuild;   /* 3, positions at last build (cap_local) */
-  double *fown;     /* 3 force on the owner from its own pairs (cap_local) */
-  double *town;     /* 3 */
-  double *dstep;    /* 1 dissipation of the step by the owner's pairs (cap_local) */
-  double *wstep;    /* 1 wall work of the step */
+  double *own;      /* 8: force, torque on the owner from its own pairs and walls, dissipation
+                       and wall work of the step (one cache line per particle) */
   int *ncontact;    /* contacts of the last step per slot (cap_local, computed on demand) */
   /* optional fluid-force fields (allocated when first set) */
   int has_fluid;

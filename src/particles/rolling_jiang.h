@@ -3,7 +3,7 @@
  * that a scene with rolling resistance selects at commit.
  *
  *   dtheta_r = (w_i - w_j) dt projected on the tangent plane (twist removed)
- *   M_r^n    = M_r^{n-1} (rotated into the current tangent plane, magnitude kept)
+ *   M_r^n    = M_r^{n-1} (projected on the current tangent plane)
  *              - K_r dtheta_r,              K_r = beta K_s rbar^2  (Eq. 3.5)
  *   |M_r|   <= M_p = eta rbar |F_n|                                 (Eq. 3.6)
  *   rbar = (R_i + R_j)/2 between particles, R_i against a wall.
@@ -15,16 +15,16 @@
 
 #include <math.h>
 
-/* Rotate a history vector h into the plane normal to n, keeping its length. */
+/* Rotate a history vector h into the plane normal to n: the component along
+ * the new normal is removed (as LAMMPS's gran/hooke/history does).  The
+ * length changes by O((w dt)^2) per step (the normal turns by w dt), far
+ * below the integration error, so it is not rescaled (that would cost a
+ * square root and a division per contact). */
 static inline void gr_rotate_history(double *hx, double *hy, double *hz, double nx, double ny, double nz) {
-  double old2 = *hx * *hx + *hy * *hy + *hz * *hz;
   double hn = *hx * nx + *hy * ny + *hz * nz;
-  double px = *hx - hn * nx, py = *hy - hn * ny, pz = *hz - hn * nz;
-  double new2 = px * px + py * py + pz * pz;
-  double sc = new2 > 0 ? sqrt(old2 / new2) : 0.0;
-  *hx = px * sc;
-  *hy = py * sc;
-  *hz = pz * sc;
+  *hx -= hn * nx;
+  *hy -= hn * ny;
+  *hz -= hn * nz;
 }
 
 /* One rolling update.  m: moment on i (in: previous, rotated; out: new);
