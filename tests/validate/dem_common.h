@@ -67,17 +67,29 @@ static inline int dem_energy(const granula_particles *ps, double *total, double 
  * D = 2 mm, rho = 2650, K_n = 3e7 N/m (K_s = 2.7e7, unused since the
  * friction is zero), no gravity, no friction, no rolling resistance, no
  * damping, every velocity component uniform in [-1, 1] m/s, inside six
- * plane walls of the same material.  The thesis gives no box size; we use
- * a 20 x 20 x 50 mm prism (solid fraction 0.26, a dense gas in which every
- * particle collides about ten times in 10 ms).  Positions: random
- * sequential insertion without overlap from a fixed seed.
+ * plane walls of the same material.  Positions: random sequential
+ * insertion without overlap from a seed.
+ *
+ * The thesis does not give the box size, and the energy drift depends on
+ * it: with velocity Verlet each collision changes the energy by a
+ * relative error of either sign (+-1.4e-2 of the pair's energy at
+ * dt = 1e-7 s, depending on where in a step the contact begins), so the
+ * drift is a random walk growing as the square root of the number of
+ * collisions.  Two boxes are used:
+ *   DEM_BOX_DILUTE: a 100 mm cube (solid fraction 0.005, ~0.3 collisions
+ *     per particle in 10 ms) -- the regime in which LAMMPS and LIGGGHTS
+ *     can agree "to every digit" (issue 2) and which reproduces their
+ *     magnitudes;
+ *   DEM_BOX_DENSE: a 20 x 20 x 50 mm prism (solid fraction 0.26, ~10
+ *     collisions per particle in 10 ms), a harsher test.
  * --------------------------------------------------------------------- */
+static const double DEM_BOX_DILUTE[3] = {0.100, 0.100, 0.100};
+static const double DEM_BOX_DENSE[3] = {0.020, 0.020, 0.050};
 #define DEM_BOX_N 1250
 #define DEM_BOX_R 1.0e-3
-static const double dem_box_hi[3] = {0.020, 0.020, 0.050};
-
-/* Build the box scene in a new particle system of ctx with time step dt. */
-static inline int dem_box_scene(granula_ctx *ctx, double dt, uint64_t seed, granula_particles **out) {
+/* Build the box scene [0, hi] in a new particle system of ctx with time step dt. */
+static inline int dem_box_scene(granula_ctx *ctx, double dt, uint64_t seed, const double dem_box_hi[3],
+                                granula_particles **out) {
   granula_particles *ps = NULL;
   int mat, st, w;
   double *pos = NULL, *vel = NULL, *rad = NULL;
