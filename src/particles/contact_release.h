@@ -9,7 +9,7 @@
 #include <math.h>
 
 #if defined(__GNUC__)
-#define GR_COLD static __attribute__((noinline, cold))
+#define GR_COLD static __attribute__((noinline))
 #else
 #define GR_COLD static
 #endif
