@@ -27,7 +27,7 @@
 #endif
 
 GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr_worker *wk, const int ROLL,
-                            const int DAMP) {
+                           const int DAMP) {
   const int c = ps->cur, nx_ = c ^ 1;
   const double *restrict x = ps->x[nx_];
   const double *restrict v = ps->v[nx_];
@@ -89,168 +89,170 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
       int32_t kt[64];
       int nt = 0;
       for (int64_t k = k0; k < k1; k++) {
-          const int64_t j = pj[k];
-          const double dx = xi - x[4 * j], dy = yi - x[4 * j + 1], dz = zi - x[4 * j + 2];
-          const double rj = x[4 * j + 3];
-          const double rsum = ri + rj;
-          const double r2 = dx * dx + dy * dy + dz * dz;
+        const int64_t j = pj[k];
+        const double dx = xi - x[4 * j], dy = yi - x[4 * j + 1], dz = zi - x[4 * j + 2];
+        const double rj = x[4 * j + 3];
+        const double rsum = ri + rj;
+        const double r2 = dx * dx + dy * dy + dz * dz;
         if (r2 < rsum * rsum) {
           kt[nt++] = (int32_t)(k - k0);
           continue;
         }
-          if (tin[k]) {
-            /* the contact opens: close its energy account */
-            const double rr = sqrt(r2);
-            const double nn[3] = {dx / rr, dy / rr, dz / rr};
-            const double vr[3] = {v[3 * i] - v[3 * j], v[3 * i + 1] - v[3 * j + 1], v[3 * i + 2] - v[3 * j + 2]};
-            const double arm[3] = {ri * w[3 * i] + rj * w[3 * j], ri * w[3 * i + 1] + rj * w[3 * j + 1],
-                                   ri * w[3 * i + 2] + rj * w[3 * j + 2]};
-            const double dw[3] = {w[3 * i] - w[3 * j], w[3 * i + 1] - w[3 * j + 1], w[3 * i + 2] - w[3 * j + 2]};
-            diss += gr_release(nn, vr, arm, dw, dt, hsin + 3 * k, 0.0, ROLL ? hrin + 3 * k : NULL, 0.0,
-                               DAMP ? hdin + 3 * k : NULL);
-          }
-          tout[k] = 0;
+        if (tin[k]) {
+          /* the contact opens: close its energy account */
+          const double rr = sqrt(r2);
+          const double nn[3] = {dx / rr, dy / rr, dz / rr};
+          const double vr[3] = {v[3 * i] - v[3 * j], v[3 * i + 1] - v[3 * j + 1], v[3 * i + 2] - v[3 * j + 2]};
+          const double arm[3] = {ri * w[3 * i] + rj * w[3 * j], ri * w[3 * i + 1] + rj * w[3 * j + 1],
+                                 ri * w[3 * i + 2] + rj * w[3 * j + 2]};
+          const double dw[3] = {w[3 * i] - w[3 * j], w[3 * i + 1] - w[3 * j + 1], w[3 * i + 2] - w[3 * j + 2]};
+          diss += gr_release(nn, vr, arm, dw, dt, hsin + 3 * k, 0.0, ROLL ? hrin + 3 * k : NULL, 0.0,
+                             DAMP ? hdin + 3 * k : NULL);
+        }
+        tout[k] = 0;
       }
       for (int t = 0; t < nt; t++) {
         const int64_t k = k0 + kt[t];
-          const int64_t j = pj[k];
-          const double dx = xi - x[4 * j], dy = yi - x[4 * j + 1], dz = zi - x[4 * j + 2];
-          const double rj = x[4 * j + 3];
-          const double rsum = ri + rj;
-          const double r2 = dx * dx + dy * dy + dz * dz;
-          const gr_pair *restrict p = row + mat[j];
-          const double r = sqrt(r2);
-          const double rinv = 1.0 / r;
-          const double nx = dx * rinv, ny = dy * rinv, nz = dz * rinv;
-          const double delta = rsum - r;
-          if (delta > 0.5 * (ri < rj ? ri : rj) && wk->bad_slot < 0) {
-            wk->bad_slot = i;
-            wk->bad_other = j;
-            wk->bad_kind = 1;
-            wk->bad_value = delta;
-          }
-          /* relative velocity at the contact point */
-          const double vrx = vix - v[3 * j], vry = viy - v[3 * j + 1], vrz = viz - v[3 * j + 2];
-          const double wjx = w[3 * j], wjy = w[3 * j + 1], wjz = w[3 * j + 2];
-          const double ax = ri * wix + rj * wjx, ay = ri * wiy + rj * wjy, az = ri * wiz + rj * wjz;
-          const double vn = vrx * nx + vry * ny + vrz * nz;
-          const double vtx = vrx - (ay * nz - az * ny) - vn * nx;
-          const double vty = vry - (az * nx - ax * nz) - vn * ny;
-          const double vtz = vrz - (ax * ny - ay * nx) - vn * nz;
-          /* Eq. 3.3: linear normal spring (+ viscous damping) */
-          const double srd = sqrt(ri * rj / rsum * delta);
-          const double Sn = 2.0 * p->estar * srd, St = 8.0 * p->gstar * srd;
-          const double fne = (2.0 / 3.0) * Sn * delta;
-          double fn = fne, sm = 0, cnv = 0, pvn = 0, pvtx = 0, pvty = 0, pvtz = 0;
-          if (DAMP) {
-            sm = 1.8257418583505538 * sqrt(1.0 / (mi + minv[j])); /* 2 sqrt(5/6) sqrt(m*) */
-            /* damping acts on the relative velocity predicted at t + dt */
-            const double qx = vp[3 * i] - vp[3 * j], qy = vp[3 * i + 1] - vp[3 * j + 1], qz = vp[3 * i + 2] - vp[3 * j + 2];
-            const double bx = ri * wp[3 * i] + rj * wp[3 * j], by = ri * wp[3 * i + 1] + rj * wp[3 * j + 1],
-                         bz = ri * wp[3 * i + 2] + rj * wp[3 * j + 2];
-            pvn = qx * nx + qy * ny + qz * nz;
-            pvtx = qx - (by * nz - bz * ny) - pvn * nx;
-            pvty = qy - (bz * nx - bx * nz) - pvn * ny;
-            pvtz = qz - (bx * ny - by * nx) - pvn * nz;
-            const double cn = p->zn * sm * sqrt(Sn);
-            cnv = cn * pvn;
-            fn -= cnv;
-          }
-          /* Eq. 3.4: incremental tangential spring, history rotated into the tangent plane */
-          double sx = 0, sy = 0, sz = 0;
+        const int64_t j = pj[k];
+        const double dx = xi - x[4 * j], dy = yi - x[4 * j + 1], dz = zi - x[4 * j + 2];
+        const double rj = x[4 * j + 3];
+        const double rsum = ri + rj;
+        const double r2 = dx * dx + dy * dy + dz * dz;
+        const gr_pair *restrict p = row + mat[j];
+        const double r = sqrt(r2);
+        const double rinv = 1.0 / r;
+        const double nx = dx * rinv, ny = dy * rinv, nz = dz * rinv;
+        const double delta = rsum - r;
+        if (delta > 0.5 * (ri < rj ? ri : rj) && wk->bad_slot < 0) {
+          wk->bad_slot = i;
+          wk->bad_other = j;
+          wk->bad_kind = 1;
+          wk->bad_value = delta;
+        }
+        /* relative velocity at the contact point */
+        const double vrx = vix - v[3 * j], vry = viy - v[3 * j + 1], vrz = viz - v[3 * j + 2];
+        const double wjx = w[3 * j], wjy = w[3 * j + 1], wjz = w[3 * j + 2];
+        const double ax = ri * wix + rj * wjx, ay = ri * wiy + rj * wjy, az = ri * wiz + rj * wjz;
+        const double vn = vrx * nx + vry * ny + vrz * nz;
+        const double vtx = vrx - (ay * nz - az * ny) - vn * nx;
+        const double vty = vry - (az * nx - ax * nz) - vn * ny;
+        const double vtz = vrz - (ax * ny - ay * nx) - vn * nz;
+        /* Eq. 3.3: linear normal spring (+ viscous damping) */
+        const double srd = sqrt(ri * rj / rsum * delta);
+        const double Sn = 2.0 * p->estar * srd, St = 8.0 * p->gstar * srd;
+        const double fne = (2.0 / 3.0) * Sn * delta;
+        double fn = fne, sm = 0, cnv = 0, pvn = 0, pvtx = 0, pvty = 0, pvtz = 0;
+        if (DAMP) {
+          sm = 1.8257418583505538 * sqrt(1.0 / (mi + minv[j])); /* 2 sqrt(5/6) sqrt(m*) */
+          /* damping acts on the relative velocity predicted at t + dt */
+          const double qx = vp[3 * i] - vp[3 * j], qy = vp[3 * i + 1] - vp[3 * j + 1],
+                       qz = vp[3 * i + 2] - vp[3 * j + 2];
+          const double bx = ri * wp[3 * i] + rj * wp[3 * j], by = ri * wp[3 * i + 1] + rj * wp[3 * j + 1],
+                       bz = ri * wp[3 * i + 2] + rj * wp[3 * j + 2];
+          pvn = qx * nx + qy * ny + qz * nz;
+          pvtx = qx - (by * nz - bz * ny) - pvn * nx;
+          pvty = qy - (bz * nx - bx * nz) - pvn * ny;
+          pvtz = qz - (bx * ny - by * nx) - pvn * nz;
+          const double cn = p->zn * sm * sqrt(Sn);
+          cnv = cn * pvn;
+          fn -= cnv;
+        }
+        /* Eq. 3.4: incremental tangential spring, history rotated into the tangent plane */
+        double sx = 0, sy = 0, sz = 0;
+        if (tin[k]) {
+          sx = hsin[3 * k];
+          sy = hsin[3 * k + 1];
+          sz = hsin[3 * k + 2];
+          gr_rotate_history(&sx, &sy, &sz, nx, ny, nz);
+        }
+        const double ks = St;
+        const double s0x = sx, s0y = sy, s0z = sz;
+        sx -= ks * vtx * dt;
+        sy -= ks * vty * dt;
+        sz -= ks * vtz * dt;
+        double ftx = sx, fty = sy, ftz = sz, ct = 0;
+        if (DAMP) {
+          ct = p->zt * sm * sqrt(St);
+          ftx -= ct * pvtx;
+          fty -= ct * pvty;
+          ftz -= ct * pvtz;
+          /* damping work, trapezoidal in time (second order like the integrator):
+           * D = -1/2 (F_d,old + F_d,new) . v_c dt */
+          const double dfx = -cnv * nx - ct * pvtx, dfy = -cnv * ny - ct * pvty, dfz = -cnv * nz - ct * pvtz;
+          double ox = 0, oy = 0, oz = 0;
           if (tin[k]) {
-            sx = hsin[3 * k];
-            sy = hsin[3 * k + 1];
-            sz = hsin[3 * k + 2];
-            gr_rotate_history(&sx, &sy, &sz, nx, ny, nz);
+            ox = hdin[3 * k];
+            oy = hdin[3 * k + 1];
+            oz = hdin[3 * k + 2];
           }
-          const double ks = St;
-          const double s0x = sx, s0y = sy, s0z = sz;
-          sx -= ks * vtx * dt;
-          sy -= ks * vty * dt;
-          sz -= ks * vtz * dt;
-          double ftx = sx, fty = sy, ftz = sz, ct = 0;
-          if (DAMP) {
-            ct = p->zt * sm * sqrt(St);
-            ftx -= ct * pvtx;
-            fty -= ct * pvty;
-            ftz -= ct * pvtz;
-            /* damping work, trapezoidal in time (second order like the integrator):
-             * D = -1/2 (F_d,old + F_d,new) . v_c dt */
-            const double dfx = -cnv * nx - ct * pvtx, dfy = -cnv * ny - ct * pvty, dfz = -cnv * nz - ct * pvtz;
-            double ox = 0, oy = 0, oz = 0;
-            if (tin[k]) {
-              ox = hdin[3 * k];
-              oy = hdin[3 * k + 1];
-              oz = hdin[3 * k + 2];
-            }
-            diss -= 0.5 * dt * ((ox + dfx) * (vn * nx + vtx) + (oy + dfy) * (vn * ny + vty) + (oz + dfz) * (vn * nz + vtz));
-            hdout[3 * k] = dfx;
-            hdout[3 * k + 1] = dfy;
-            hdout[3 * k + 2] = dfz;
+          diss -=
+              0.5 * dt * ((ox + dfx) * (vn * nx + vtx) + (oy + dfy) * (vn * ny + vty) + (oz + dfz) * (vn * nz + vtz));
+          hdout[3 * k] = dfx;
+          hdout[3 * k + 1] = dfy;
+          hdout[3 * k + 2] = dfz;
+        }
+        /* Coulomb cap */
+        const double cap = p->mu * fne;
+        const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
+        if (ft2 > cap * cap) {
+          /* sliding: energy of the slip = -(work of the mean spring force on the
+           * tangential displacement u = v_t dt) - (change of spring energy);
+           * zero to round-off while sticking, mu |F_n| |slip| when sliding */
+          const double sc = cap / sqrt(ft2);
+          ftx *= sc;
+          fty *= sc;
+          ftz *= sc;
+          sx = ftx + ct * pvtx;
+          sy = fty + ct * pvty;
+          sz = ftz + ct * pvtz;
+          diss += -0.5 * dt * ((s0x + sx) * vtx + (s0y + sy) * vty + (s0z + sz) * vtz) -
+                  ((sx * sx + sy * sy + sz * sz) - (s0x * s0x + s0y * s0y + s0z * s0z)) / (2.0 * ks);
+        }
+        hsout[3 * k] = sx;
+        hsout[3 * k + 1] = sy;
+        hsout[3 * k + 2] = sz;
+        tout[k] = 1;
+        /* n x F_t */
+        const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
+        const double Fx = fn * nx + ftx, Fy = fn * ny + fty, Fz = fn * nz + ftz;
+        double tix = -ri * cx, tiy = -ri * cy, tiz = -ri * cz;
+        double tjx = -rj * cx, tjy = -rj * cy, tjz = -rj * cz;
+        if (ROLL) {
+          double mx = 0, my = 0, mz = 0;
+          if (tin[k]) {
+            mx = hrin[3 * k];
+            my = hrin[3 * k + 1];
+            mz = hrin[3 * k + 2];
+            gr_rotate_history(&mx, &my, &mz, nx, ny, nz);
           }
-          /* Coulomb cap */
-          const double cap = p->mu * fne;
-          const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
-          if (ft2 > cap * cap) {
-            /* sliding: energy of the slip = -(work of the mean spring force on the
-             * tangential displacement u = v_t dt) - (change of spring energy);
-             * zero to round-off while sticking, mu |F_n| |slip| when sliding */
-            const double sc = cap / sqrt(ft2);
-            ftx *= sc;
-            fty *= sc;
-            ftz *= sc;
-            sx = ftx + ct * pvtx;
-            sy = fty + ct * pvty;
-            sz = ftz + ct * pvtz;
-            diss += -0.5 * dt * ((s0x + sx) * vtx + (s0y + sy) * vty + (s0z + sz) * vtz) -
-                    ((sx * sx + sy * sy + sz * sz) - (s0x * s0x + s0y * s0y + s0z * s0z)) / (2.0 * ks);
-          }
-          hsout[3 * k] = sx;
-          hsout[3 * k + 1] = sy;
-          hsout[3 * k + 2] = sz;
-          tout[k] = 1;
-          /* n x F_t */
-          const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
-          const double Fx = fn * nx + ftx, Fy = fn * ny + fty, Fz = fn * nz + ftz;
-          double tix = -ri * cx, tiy = -ri * cy, tiz = -ri * cz;
-          double tjx = -rj * cx, tjy = -rj * cy, tjz = -rj * cz;
-          if (ROLL) {
-            double mx = 0, my = 0, mz = 0;
-            if (tin[k]) {
-              mx = hrin[3 * k];
-              my = hrin[3 * k + 1];
-              mz = hrin[3 * k + 2];
-              gr_rotate_history(&mx, &my, &mz, nx, ny, nz);
-            }
-            const double rbar = 0.5 * rsum;
-            diss += gr_rolling_jiang(&mx, &my, &mz, wix - wjx, wiy - wjy, wiz - wjz, nx, ny, nz, dt, p->beta * St * rbar * rbar,
-                                     p->eta * rbar * fne);
-            hrout[3 * k] = mx;
-            hrout[3 * k + 1] = my;
-            hrout[3 * k + 2] = mz;
-            tix += mx;
-            tiy += my;
-            tiz += mz;
-            tjx -= mx;
-            tjy -= my;
-            tjz -= mz;
-          }
-          fx += Fx;
-          fy += Fy;
-          fz += Fz;
-          tx += tix;
-          ty += tiy;
-          tz += tiz;
-          const int64_t q = rpos[k];
-          rfl[q] = 1;
-          double *restrict o = re + 6 * q;
-          o[0] = -Fx;
-          o[1] = -Fy;
-          o[2] = -Fz;
-          o[3] = tjx;
-          o[4] = tjy;
-          o[5] = tjz;
+          const double rbar = 0.5 * rsum;
+          diss += gr_rolling_jiang(&mx, &my, &mz, wix - wjx, wiy - wjy, wiz - wjz, nx, ny, nz, dt,
+                                   p->beta * St * rbar * rbar, p->eta * rbar * fne);
+          hrout[3 * k] = mx;
+          hrout[3 * k + 1] = my;
+          hrout[3 * k + 2] = mz;
+          tix += mx;
+          tiy += my;
+          tiz += mz;
+          tjx -= mx;
+          tjy -= my;
+          tjz -= mz;
+        }
+        fx += Fx;
+        fy += Fy;
+        fz += Fz;
+        tx += tix;
+        ty += tiy;
+        tz += tiz;
+        const int64_t q = rpos[k];
+        rfl[q] = 1;
+        double *restrict o = re + 6 * q;
+        o[0] = -Fx;
+        o[1] = -Fy;
+        o[2] = -Fz;
+        o[3] = tjx;
+        o[4] = tjy;
+        o[5] = tjz;
       }
     }
 
@@ -366,7 +368,8 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
           mz = whrin[3 * k + 2];
           gr_rotate_history(&mx, &my, &mz, nx, ny, nz);
         }
-        diss += gr_rolling_jiang(&mx, &my, &mz, wix, wiy, wiz, nx, ny, nz, dt, p->beta * St * ri * ri, p->eta * ri * fne);
+        diss +=
+            gr_rolling_jiang(&mx, &my, &mz, wix, wiy, wiz, nx, ny, nz, dt, p->beta * St * ri * ri, p->eta * ri * fne);
         whrout[3 * k] = mx;
         whrout[3 * k + 1] = my;
         whrout[3 * k + 2] = mz;
