@@ -19,7 +19,7 @@
  * thesis (Ch. 5.1).  Only the public API is used.
  *
  * Usage: column_collapse [a [L0_in_diameters [threads]]]
- *        defaults: a = 3.3, L0 = 12 D, all cores.
+ *        defaults: a = 3.3, L0 = 10 D (rounded to whole 2.5 mm floor pitches), all cores.
  * Build: cc column_collapse.c $(pkg-config --cflags --libs granula) -lm
  */
 #include <granula.h>
@@ -142,8 +142,10 @@ static int cmp_x(const void *a, const void *b) {
   return (p[0] > q[0]) - (p[0] < q[0]);
 }
 
-/* Runout: the x of the 99 % / 1 % mass split (Zhao thesis Ch. 5.1). */
-static double front(const sim *s) {
+/* Runout: the x of the 99 % / 1 % mass split (Zhao thesis Ch. 5.1).
+ * Grains that left the box (GRANULA_M_LOST) count as ahead of the front:
+ * m0 is the column's mass before the gate opened. */
+static double front(const sim *s, double m0) {
   int64_t n = s->n - s->nfloor;
   double *xm = malloc(sizeof(double) * 2 * (size_t)n), mtot = 0;
   if (!xm) exit(EXIT_FAILURE);
@@ -156,10 +158,11 @@ static double front(const sim *s) {
     k++;
   }
   qsort(xm, (size_t)n, 2 * sizeof(double), cmp_x);
-  double acc = 0, xf = xm[2 * (n - 1)];
+  double acc = m0 > mtot ? m0 - mtot : 0.0, xf = xm[2 * (n - 1)];
+  if (m0 < mtot) m0 = mtot;
   for (int64_t i = n - 1; i >= 0; i--) {
     acc += xm[2 * i + 1];
-    if (acc >= 0.01 * mtot) {
+    if (acc >= 0.01 * m0) {
       xf = xm[2 * i];
       break;
     }
@@ -218,7 +221,7 @@ static int64_t insert_column(double x0, double x1, double W, double z0, double z
 
 int main(int argc, char **argv) {
   double a_target = argc > 1 ? atof(argv[1]) : 3.3;
-  double L0_d = argc > 2 ? atof(argv[2]) : 12.0;
+  double L0_d = argc > 2 ? atof(argv[2]) : 10.0;
   int threads = argc > 3 ? atoi(argv[3]) : 0;
   if (!(a_target > 0.2 && a_target < 20) || !(L0_d >= 4 && L0_d <= 100)) {
     fprintf(stderr, "usage: %s [a (0.2..20) [L0 in diameters (4..100) [threads]]]\n", argv[0]);
@@ -239,7 +242,7 @@ int main(int argc, char **argv) {
   /* L0 a whole number of floor pitches, so that no floor grain straddles the gate */
   const double L0 = FLOOR_PITCH * fmax(2.0, round(L0_d * DMEAN / FLOOR_PITCH));
   const double H0 = a_target * L0, W = NY_FLOOR * FLOOR_PITCH;
-  const double xmax = L0 * (2.0 + 2.2 * pow(a_target, 2.0 / 3.0)) + 10 * DMEAN; /* ~1.2x Lube's runout */
+  const double xmax = L0 * (3.0 + 3.0 * pow(a_target, 2.0 / 3.0)) + 10 * DMEAN; /* ~1.6x Lube's runout */
   S.L0 = L0;
   S.W = W;
   CHECK(granula_particles_create(ctx, &S.ps));
@@ -326,7 +329,7 @@ int main(int argc, char **argv) {
   printf("column collapse: a = %.2f, L0 = %.1f mm (%.0f D), slice W = %.1f mm (y periodic), g = %.0f m/s^2, "
          "dt = %.0e s, %d thread%s\n",
          a_target, 1e3 * L0, L0_d, 1e3 * W, G, DT, nthreads, nthreads == 1 ? "" : "s");
-  printf("  %lld floor grains (fixed), %lld column grains, D uniform in [%.1f, %.1f] mm\n", (long long)nf,
+  printf("  %lld floor grains (fixed; those beyond the gate are added when it opens), %lld column grains, D uniform in [%.1f, %.1f] mm\n", (long long)nf,
          (long long)placed, 1e3 * DMIN, 1e3 * DMAX);
 
   /* settling: a little normal damping speeds the preparation; it is set
@@ -339,13 +342,13 @@ int main(int argc, char **argv) {
   double t_settle = 0;
   const int64_t chunk = 2000; /* 0.2 ms */
   for (int pass = 0; pass < 2; pass++) {
-    double tmax = pass == 0 ? 0.08 : 0.02, t0;
+    double tmax = pass == 0 ? 0.04 : 0.005, tmin = pass == 0 ? 0.005 : 0.002, t0;
     CHECK(granula_particles_measure(ps, GRANULA_M_TIME, &t0));
     for (;;) {
       CHECK(granula_particles_step(ps, chunk));
       double t, ke = kinetic(&S);
       CHECK(granula_particles_measure(ps, GRANULA_M_TIME, &t));
-      int done = (t - t0 > 0.005 && ke < 1e-7 * e_ref) || t - t0 > tmax;
+      int done = (t - t0 > tmin && ke < 1e-5 * e_ref) || t - t0 > tmax;
       if (done || fmod(t - t0 + 1e-9, 0.005) < chunk * DT) {
         printf("  settling%s: t = %5.1f ms  E_kin/(M g H0) = %.2e  wall %5.1f s\n", pass ? " (after trim)" : "",
                1e3 * (t - t0), ke / e_ref, wall_clock() - t_start);
@@ -404,10 +407,10 @@ int main(int argc, char **argv) {
     double ke = kt + kr, T = (t - tg) / tau;
     if (ke > ke_peak) ke_peak = ke;
     if (ke > 0.05 * ke_peak && kr / ke > rot_share_max) rot_share_max = kr / ke;
-    int done = (T > 2.0 && ke < 1e-4 * ke_peak) || T > 15.0;
+    int done = (T > 3.0 && ke < 5e-3 * ke_peak) || T > 10.0;
     if (T >= next_report || done) {
       read_back(&S);
-      double xf = front(&S);
+      double xf = front(&S, mcol);
       printf("  [T] = %5.2f  t = %6.2f ms  E_kin/E_kin,peak = %.2e  (L-L0)/L0 = %5.2f  wall %5.1f s\n", T,
              1e3 * (t - tg), ke / (ke_peak > 0 ? ke_peak : 1), (xf - L0) / L0, wall_clock() - t_start);
       fflush(stdout);
@@ -421,7 +424,7 @@ int main(int argc, char **argv) {
 
   /* 5. the deposit */
   read_back(&S);
-  double lf = front(&S), hf = surface(&S, 0.0, lf + DMEAN, NULL);
+  double lf = front(&S, mcol), hf = surface(&S, 0.0, lf + DMEAN, NULL);
   double ep1, ed1, lost;
   CHECK(granula_particles_measure(ps, GRANULA_M_POTENTIAL, &ep1));
   CHECK(granula_particles_measure(ps, GRANULA_M_DISSIPATED, &ed1));
@@ -458,7 +461,8 @@ int main(int argc, char **argv) {
   } else {
     fprintf(stderr, "could not write %s\n", csv);
   }
-  printf("  wall time %.1f s\n", wall_clock() - t_start);
+  printf("  wall time %.1f s (CPU time of this process %.1f s, all threads)\n", wall_clock() - t_start,
+         (double)clock() / CLOCKS_PER_SEC);
 
   free(S.x);
   free(S.r);
