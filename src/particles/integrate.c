@@ -16,6 +16,8 @@
 #include "particles_internal.h"
 
 #include <math.h>
+#include <sched.h>
+#include <stdatomic.h>
 #include <string.h>
 
 void granula__ps_set_mass(granula_particles *ps, int64_t s);
@@ -411,9 +413,164 @@ static int unstable_message(granula_particles *ps, const char *fn, int bad) {
                         fn, idi, (long long)ps->step + 1, ps->time + ps->dt, (long long)ps->step);
 }
 
+/* ------------------------------------------------------------------ multi-threaded steps */
+
+/* With more than one thread, a run of steps executes inside one parallel
+ * region: every worker drifts, computes and kicks its own share and the
+ * workers meet at spinning barriers (a few hundred ns) instead of handing
+ * each pass to the pool (tens of microseconds per hand-off).  Worker 0 does
+ * the short serial parts (trigger, ghosts, checks, commit).  The region is
+ * left when the list must be rebuilt, a step fails or the steps are done.
+ * Each particle's arithmetic is the same as in the one-thread loop. */
+typedef struct {
+  granula_particles *ps;
+  int T;
+  int64_t nsteps, done;
+  int stop;  /* 0 go, 1 rebuild needed, 2 bad step, 3 done, 4 moved > skin/2 right after a build */
+  int bad;
+  int fresh; /* the list was built just before this region */
+  atomic_int count, sense;
+  pass_arg a;
+} region;
+
+static void region_barrier(region *r, int *local) {
+  int s = !*local;
+  *local = s;
+  if (atomic_fetch_add(&r->count, 1) == r->T - 1) {
+    atomic_store(&r->count, 0);
+    atomic_store(&r->sense, s);
+  } else {
+    int spins = 0;
+    while (atomic_load(&r->sense) != s)
+      if (++spins > 4000) sched_yield(); /* oversubscribed machine: let the others run */
+  }
+}
+
+static void region_fn(void *arg, int64_t b, int64_t e, int worker) {
+  (void)b;
+  (void)e;
+  region *r = arg;
+  granula_particles *ps = r->ps;
+  const int t = worker, T = r->T;
+  int local = 0;
+  gr_worker *wk = &ps->workers[t];
+  double t0 = 0, t1 = 0, t2 = 0;
+  for (;;) {
+    if (t == 0) {
+      if (r->done == r->nsteps) {
+        r->stop = 3;
+      } else {
+        t0 = granula__now();
+        for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time + ps->dt, ps->wall[w].pcur);
+        reset_workers(ps);
+      }
+    }
+    region_barrier(r, &local);
+    if (r->stop) return;
+    const int64_t n = ps->nlocal;
+    drift_fn(&r->a, n * t / T, n * (t + 1) / T, t);
+    region_barrier(r, &local);
+    if (t == 0) {
+      if (max_disp(ps) + wall_disp(ps) > 0.5 * ps->skin) {
+        r->stop = r->fresh ? 4 : 1;
+      } else {
+        granula__ghost_forward(ps, ps->cur ^ 1);
+        ps->kdt = ps->dt;
+        if (ps->rflag_dirty) {
+          memset(ps->rflag, 0, (size_t)ps->npairs + 1);
+          ps->rflag_dirty = 0;
+        }
+      }
+      t1 = granula__now();
+      ps->t_integ += t1 - t0;
+    }
+    region_barrier(r, &local);
+    if (r->stop) return;
+    ps->kernel(ps, ps->task_first[t], ps->task_first[t + 1], wk);
+    region_barrier(r, &local);
+    if (t == 0) {
+      t2 = granula__now();
+      ps->t_force += t2 - t1;
+    }
+    gather_fn(&r->a, n * t / T, n * (t + 1) / T, t);
+    region_barrier(r, &local);
+    if (t == 0) {
+      ps->t_integ += granula__now() - t2;
+      int bad = find_bad(ps);
+      if (bad >= 0) {
+        r->stop = 2;
+        r->bad = bad;
+        ps->contacts_valid = 0;
+      } else {
+        const int nb = ps->cur ^ 1;
+        wall_forces(ps, nb);
+        ps->cur = nb;
+        ps->rbuf = nb;
+        ps->contacts_valid = 1;
+        ps->time += ps->dt;
+        ps->step++;
+        r->done++;
+        r->fresh = 0;
+      }
+    }
+    /* the barrier at the top of the loop publishes worker 0's updates */
+  }
+}
+
+static int integrate_threads(granula_particles *ps, int64_t nsteps, const char *fn) {
+  granula_ctx *ctx = ps->ctx;
+  int64_t done = 0;
+  int fresh = 0;
+  while (done < nsteps) {
+    int st = granula__prepare(ps, fn, 1, 0);
+    if (st) return st;
+    int T = nthreads_capped(ctx);
+    if (ps->ntasks != T) granula__partition(ps);
+    region r;
+    memset(&r, 0, sizeof r);
+    r.ps = ps;
+    r.T = T;
+    r.nsteps = nsteps - done;
+    r.fresh = fresh;
+    r.a = (pass_arg){ps, ps->has_fluid, 1};
+    atomic_init(&r.count, 0);
+    atomic_init(&r.sense, 0);
+    granula__parallel_for(ctx, T, 1, region_fn, &r);
+    done += r.done;
+    if (r.stop == 2) return unstable_message(ps, fn, r.bad);
+    if (r.stop == 4)
+      return granula__error(ctx, GRANULA_E_UNSTABLE,
+                            "%s: a particle or wall moves more than half the neighbour skin (%g m) in one step, or its state is not finite, at step %lld "
+                            "(t = %g s); state kept at step %lld",
+                            fn, 0.5 * ps->skin, (long long)ps->step + 1, ps->time, (long long)ps->step);
+    fresh = 0;
+    if (r.stop == 1) {
+      st = granula__neighbor_rebuild(ps, fn);
+      if (st) return st;
+      fresh = 1;
+    }
+  }
+  return GRANULA_OK;
+}
+
+static void probe_fn(void *arg, int64_t b, int64_t e, int worker) {
+  (void)worker;
+  if (e - b == 1) atomic_fetch_add((atomic_int *)arg, 1);
+}
+
 int granula__integrate(granula_particles *ps, int64_t nsteps) {
   static const char *fn = "granula_particles_step";
   granula_ctx *ctx = ps->ctx;
+  int T = nthreads_capped(ctx);
+  if (T > 1 && ps->nlocal >= 1024 * (int64_t)T) { /* small scenes: the plain loop is cheaper */
+    /* the region needs exactly one chunk per worker (the pool may have
+     * started fewer threads than asked for) */
+    atomic_int chunks;
+    atomic_init(&chunks, 0);
+    granula__parallel_for(ctx, T, 1, probe_fn, &chunks);
+    T = nthreads_capped(ctx);
+    if (atomic_load(&chunks) == T && T > 1) return integrate_threads(ps, nsteps, fn);
+  }
   for (int64_t step = 0; step < nsteps; step++) {
     int st = granula__prepare(ps, fn, 1, 0);
     if (st) return st;
@@ -434,7 +591,7 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
       granula__parallel_for(ctx, ps->nlocal, 256, drift_fn, &a);
       if (max_disp(ps) + wall_disp(ps) > 0.5 * ps->skin)
         return granula__error(ctx, GRANULA_E_UNSTABLE,
-                              "%s: a particle or wall moves more than half the neighbour skin (%g m) in one step at step %lld "
+                              "%s: a particle or wall moves more than half the neighbour skin (%g m) in one step, or its state is not finite, at step %lld "
                               "(t = %g s); state kept at step %lld",
                               fn, 0.5 * ps->skin, (long long)ps->step + 1, ps->time, (long long)ps->step);
     }
