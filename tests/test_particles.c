@@ -37,7 +37,7 @@ static granula_particles *scene(granula_ctx *c, int n, int rolling, int damping,
   int m;
   granula_particles *ps = new_ps(c, &m);
   double L = 0.012;
-  double lo[3] = {0, 0, 0}, hi[3] = {L, L, 0.1};
+  double lo[3] = {0, 0, 0}, hi[3] = {L, L, 1.0};
   int per[3] = {0, 1, 0};
   GR_OK(c, granula_particles_set_box(ps, lo, hi, per));
   double g[3] = {0, 0, -981};
@@ -331,10 +331,10 @@ END_TEST
 
 /* ------------------------------------------------------------------ determinism */
 
-static void run_threads(int threads, double *x, double *v, int nsteps) {
+static void run_threads(int threads, int np, double *x, double *v, int nsteps) {
   granula_ctx *c = gr_ctx();
   GR_OK(c, granula_ctx_set_threads(c, threads));
-  granula_particles *ps = scene(c, 100, 1, 1, NULL);
+  granula_particles *ps = scene(c, np, 1, 1, NULL);
   GR_OK(c, granula_particles_step(ps, nsteps));
   int64_t n;
   GR_OK(c, granula_particles_count(ps, &n));
@@ -342,17 +342,24 @@ static void run_threads(int threads, double *x, double *v, int nsteps) {
   GR_OK(c, granula_particles_get(ps, GRANULA_P_OMEGA, 0, n, v));
   x[3 * n] = measure(ps, GRANULA_M_DISSIPATED);
   x[3 * n + 1] = measure(ps, GRANULA_M_ELASTIC);
+  ck_assert(measure(ps, GRANULA_M_REBUILDS) > 1);
   granula_particles_destroy(ps);
   granula_ctx_destroy(c);
 }
 
 START_TEST(threads_bitwise) {
   static double x1[302], x2[302], w1[300], w2[300];
-  run_threads(1, x1, w1, 4000);
-  run_threads(2, x2, w2, 4000);
+  run_threads(1, 100, x1, w1, 4000); /* small: per-pass hand-off to the pool */
+  run_threads(2, 100, x2, w2, 4000);
   ck_assert(memcmp(x1, x2, sizeof x1) == 0);
   ck_assert(memcmp(w1, w2, sizeof w1) == 0);
   ck_assert(x1[300] > 0); /* something dissipated: the scene did collide */
+  /* large enough for the persistent parallel region, with rebuilds inside */
+  static double y1[3 * 2500 + 2], y2[3 * 2500 + 2], u1[3 * 2500], u2[3 * 2500];
+  run_threads(1, 2500, y1, u1, 1500);
+  run_threads(2, 2500, y2, u2, 1500);
+  ck_assert(memcmp(y1, y2, sizeof y1) == 0);
+  ck_assert(memcmp(u1, u2, sizeof u1) == 0);
 }
 END_TEST
 
