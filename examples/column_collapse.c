@@ -396,7 +396,7 @@ int main(int argc, char **argv) {
   CHECK(granula_particles_measure(ps, GRANULA_M_POTENTIAL, &ep0));
   CHECK(granula_particles_measure(ps, GRANULA_M_DISSIPATED, &ed0));
   double tau = sqrt(h0_mean / G); /* free-fall time scale, [T] = t / tau */
-  double ke_peak = 0, rot_share_max = 0, t_end = tg;
+  double ke_peak = 0, kr_max = 0, t_end = tg;
   double next_report = 0;
   for (;;) {
     CHECK(granula_particles_step(ps, chunk));
@@ -406,8 +406,8 @@ int main(int argc, char **argv) {
     CHECK(granula_particles_measure(ps, GRANULA_M_KINETIC_ROTATIONAL, &kr));
     double ke = kt + kr, T = (t - tg) / tau;
     if (ke > ke_peak) ke_peak = ke;
-    if (ke > 0.05 * ke_peak && kr / ke > rot_share_max) rot_share_max = kr / ke;
-    int done = (T > 3.0 && ke < 5e-3 * ke_peak) || T > 10.0;
+    if (kr > kr_max) kr_max = kr;
+    int done = (T > 4.0 && ke < 1e-2 * ke_peak) || T > 8.0;
     if (T >= next_report || done) {
       read_back(&S);
       double xf = front(&S, mcol);
@@ -446,8 +446,9 @@ int main(int argc, char **argv) {
            lube_run_lo, lube_run_hi);
   printf("  H_f/L0                  %6.2f     %6.2f   (%s)\n", hgt, lube_h, a <= 1.15 ? "a" : "a^(2/5)");
   printf("  a = H0/L0 = %.2f, L_f = %.1f mm (99 %%/1 %% mass front), H_f = %.1f mm\n", a, 1e3 * lf, 1e3 * hf);
-  printf("  energy: potential released %.3e J, dissipated %.3e J; peak rotational share of E_kin %.2f %%\n",
-         ep0 - ep1, ed1 - ed0, 100 * rot_share_max);
+  printf("  energy: potential released %.3e J, dissipated %.3e J; peak E_kin %.2f %% and peak rotational E_kin "
+         "%.2f %% of the released energy\n",
+         ep0 - ep1, ed1 - ed0, 100 * ke_peak / (ep0 - ep1), 100 * kr_max / (ep0 - ep1));
 
   const char *csv = "column_collapse_deposit.csv";
   FILE *f = fopen(csv, "w");
