@@ -73,7 +73,8 @@ static int slot_arrays(granula_particles *ps, gr_arr *a) {
  * capacity unchanged. */
 int granula__ps_grow_all(granula_particles *ps, int64_t need) {
   if (need <= ps->cap_all && ps->x[0]) return GRANULA_OK;
-  int64_t nc = ps->cap_all > 0 ? ps->cap_all : 64;
+  /* first allocation: the request plus room for periodic ghosts; later 1.5x */
+  int64_t nc = ps->cap_all > 0 ? ps->cap_all : need + need / 8 + 64;
   while (nc < need) nc = nc + nc / 2 + 64;
   gr_arr a[GR_MAXARR];
   int na = slot_arrays(ps, a);
