@@ -4,6 +4,7 @@
  * bookkeeping, exact drag.  (Contact-law physics against analytic results
  * lives in test_dem_physics.c.) */
 #include "check_util.h"
+#include "particles/particles_internal.h"
 
 #include <stdint.h>
 #include <string.h>
@@ -239,6 +240,10 @@ START_TEST(error_paths) {
   int per_y[3] = {0, 1, 0};
   GR_OK(c, granula_particles_set_box(ps, lo, hi_small, per_y));
   ck_assert_int_eq(granula_particles_step(ps, 1), GRANULA_E_INVALID);
+  /* a borrowing coupler blocks destruction */
+  granula__particles_use(ps, 1);
+  ck_assert_int_eq(granula_particles_destroy(ps), GRANULA_E_STATE);
+  granula__particles_use(ps, -1);
   GR_OK(c, granula_particles_destroy(ps));
   GR_OK(c, granula_ctx_destroy(c));
 }

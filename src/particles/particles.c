@@ -194,9 +194,17 @@ int granula_particles_create(granula_ctx *ctx, granula_particles **out) {
   return GRANULA_OK;
 }
 
+int granula__particles_use(granula_particles *ps, int delta) {
+  ps->users += delta;
+  return ps->users;
+}
+
 int granula_particles_destroy(granula_particles *ps) {
   if (!ps) return GRANULA_OK;
   granula_ctx *ctx = ps->ctx;
+  if (ps->users > 0)
+    return granula__error(ctx, GRANULA_E_STATE, "granula_particles_destroy: %d coupler(s) still use this particle system",
+                          ps->users);
   gr_arr a[GR_MAXARR];
   int na = slot_arrays(ps, a);
   for (int i = 0; i < na; i++) granula__free(ctx, *a[i].p);

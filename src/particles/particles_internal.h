@@ -84,6 +84,7 @@ typedef void (*gr_pair_kernel)(granula_particles *ps, int64_t begin, int64_t end
 
 struct granula_particles {
   granula_ctx *ctx;
+  int users; /* handles (couplers) that borrow this system: destroy refuses while > 0 */
 
   /* ---- configuration ---- */
   double dt;
@@ -210,6 +211,10 @@ struct granula_particles {
 };
 
 /* ---- particles.c ---- */
+/* A borrowing handle (the coupler) registers (+1) and unregisters (-1)
+ * itself; granula_particles_destroy returns GRANULA_E_STATE while any are
+ * registered.  Returns the new count. */
+int granula__particles_use(granula_particles *ps, int delta);
 int granula__ps_grow_local(granula_particles *ps, int64_t need);
 int granula__ps_grow_all(granula_particles *ps, int64_t need);
 int granula__grow(granula_ctx *ctx, void **p, int64_t *cap, int64_t need, size_t elsize);
