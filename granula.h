@@ -189,7 +189,8 @@ typedef struct granula_particles granula_particles;
 #define GRANULA_P_POSITION 1       /* 3 per particle */
 #define GRANULA_P_VELOCITY 2       /* 3 */
 #define GRANULA_P_OMEGA 3          /* 3, angular velocity, rad/s */
-#define GRANULA_P_FORCE 4          /* 3, total force of the last step (read only) */
+#define GRANULA_P_FORCE 4          /* 3, contact + gravity + external force of the last step (read only;
+                                      the drag is in GRANULA_P_FLUID_FORCE) */
 #define GRANULA_P_TORQUE 5         /* 3, total torque of the last step (read only) */
 #define GRANULA_P_RADIUS 6         /* 1 */
 #define GRANULA_P_MASS 7           /* 1 (read only; from radius and density) */
@@ -263,7 +264,9 @@ GRANULA_API int granula_particles_add(granula_particles *ps, size_t n, const dou
                                       const double *radius, const int *mat, int64_t *ids_out);
 /* Remove particles by id (their contacts go with them). */
 GRANULA_API int granula_particles_remove(granula_particles *ps, size_t n, const int64_t *ids);
-/* Fix (fixed != 0) or free particles by id.  A fixed particle never moves. */
+/* Fix (fixed != 0) or free particles by id.  A fixed particle never moves:
+ * its velocity and spin are zero (setting them is ignored), it has no wall
+ * contacts and no contact with another fixed particle. */
 GRANULA_API int granula_particles_set_fixed(granula_particles *ps, size_t n, const int64_t *ids, int fixed);
 
 /* Plane wall through point with the given normal; particles interact with
@@ -300,7 +303,10 @@ GRANULA_API int granula_particles_measure(const granula_particles *ps, int quant
 #define GRANULA_CONTACT_DATA 12
 GRANULA_API int granula_particles_get_contacts(const granula_particles *ps, int64_t first, int64_t count,
                                                int64_t *ids, double *data);
-/* min over particles of sqrt(m / K_n) (linear), or the Hertz equivalent. */
+/* min over free particles of sqrt(m / K_n), K_n the largest pair stiffness of
+ * the particle's material (linear law), or of the Rayleigh time
+ * pi R sqrt(rho/G) / (0.1631 nu + 0.8766) (Hertz-Mindlin); INFINITY if there
+ * are no free particles.  granula_particles_step refuses dt above it. */
 GRANULA_API int granula_particles_critical_timestep(const granula_particles *ps, double *dt);
 
 /* ---- particles: end ---- */
