@@ -189,7 +189,8 @@ typedef struct granula_particles granula_particles;
 #define GRANULA_P_POSITION 1       /* 3 per particle */
 #define GRANULA_P_VELOCITY 2       /* 3 */
 #define GRANULA_P_OMEGA 3          /* 3, angular velocity, rad/s */
-#define GRANULA_P_FORCE 4          /* 3, total force of the last step (read only) */
+#define GRANULA_P_FORCE 4          /* 3, contact + gravity + external force of the last step (read only;
+                                      the drag is in GRANULA_P_FLUID_FORCE) */
 #define GRANULA_P_TORQUE 5         /* 3, total torque of the last step (read only) */
 #define GRANULA_P_RADIUS 6         /* 1 */
 #define GRANULA_P_MASS 7           /* 1 (read only; from radius and density) */
@@ -221,6 +222,10 @@ typedef struct granula_particles granula_particles;
 #define GRANULA_M_COORDINATION 10          /* (1) mean contacts per non-fixed particle */
 #define GRANULA_M_LOST 11                  /* (1) particles removed for leaving the box */
 #define GRANULA_M_EXTERNAL_WORK 12         /* (1) cumulative work of external, drag and wall-motion forces */
+#define GRANULA_M_REBUILDS 13              /* (1) neighbour-list rebuilds so far */
+#define GRANULA_M_TIMING 14                /* (3) wall-clock seconds so far in neighbour search, contact
+                                              kernels, integration (incl. gather) */
+#define GRANULA_M_NEIGHBOR_PAIRS 15        /* (1) pairs in the Verlet list (within the skin) */
 
 /* Create an empty particle system in ctx.  Defaults: dt = 0 (must be set),
  * gravity 0, no box (unbounded, non-periodic), linear contact law. */
@@ -238,6 +243,11 @@ GRANULA_API int granula_particles_set_gravity(granula_particles *ps, const doubl
 GRANULA_API int granula_particles_set_box(granula_particles *ps, const double lo[3], const double hi[3],
                                           const int periodic[3]);
 
+/* Neighbour-list skin, m (>= 0; 0 = automatic, 0.05 x the largest diameter,
+ * the default).  Pairs closer than R_i + R_j + skin are listed; the list is
+ * rebuilt when a particle (plus the fastest wall) has moved skin/2. */
+GRANULA_API int granula_particles_set_skin(granula_particles *ps, double skin);
+
 /* Add a material with default values; its index is written to *mat. */
 GRANULA_API int granula_particles_add_material(granula_particles *ps, int *mat);
 /* Set one property (GRANULA_MAT_*) of a material. */
@@ -254,7 +264,9 @@ GRANULA_API int granula_particles_add(granula_particles *ps, size_t n, const dou
                                       const double *radius, const int *mat, int64_t *ids_out);
 /* Remove particles by id (their contacts go with them). */
 GRANULA_API int granula_particles_remove(granula_particles *ps, size_t n, const int64_t *ids);
-/* Fix (fixed != 0) or free particles by id.  A fixed particle never moves. */
+/* Fix (fixed != 0) or free particles by id.  A fixed particle never moves:
+ * its velocity and spin are zero (setting them is ignored), it has no wall
+ * contacts and no contact with another fixed particle. */
 GRANULA_API int granula_particles_set_fixed(granula_particles *ps, size_t n, const int64_t *ids, int fixed);
 
 /* Plane wall through point with the given normal; particles interact with
@@ -291,7 +303,10 @@ GRANULA_API int granula_particles_measure(const granula_particles *ps, int quant
 #define GRANULA_CONTACT_DATA 12
 GRANULA_API int granula_particles_get_contacts(const granula_particles *ps, int64_t first, int64_t count,
                                                int64_t *ids, double *data);
-/* min over particles of sqrt(m / K_n) (linear), or the Hertz equivalent. */
+/* min over free particles of sqrt(m / K_n), K_n the largest pair stiffness of
+ * the particle's material (linear law), or of the Rayleigh time
+ * pi R sqrt(rho/G) / (0.1631 nu + 0.8766) (Hertz-Mindlin); INFINITY if there
+ * are no free particles.  granula_particles_step refuses dt above it. */
 GRANULA_API int granula_particles_critical_timestep(const granula_particles *ps, double *dt);
 
 /* ---- particles: end ---- */
@@ -453,6 +468,79 @@ typedef int (*granula_write_fn)(void *user, const void *data, size_t n);
 /* Read callback: read up to n bytes into buf; return the number of bytes
  * read (0 at end of stream), or (size_t)-1 on failure. */
 typedef size_t (*granula_read_fn)(void *user, void *buf, size_t n);
+
+/* ---- VTK XML output for ParaView ----
+ *
+ * A writer handle turns the public state of particles (and of a grid) into
+ * VTK XML files that ParaView and VTK read natively: binary appended data,
+ * header_type UInt64, each array compressed with zlib in 32 KiB blocks
+ * (compressor="vtkZLibDataCompressor").  The writer keeps its scratch buffers
+ * between calls: writing a frame no larger than an earlier one allocates
+ * nothing through the context (the *_save_* forms: at most the temporary
+ * file name, for paths over 4 KiB).  Blocks are compressed on the context's threads; the bytes are
+ * the same for every thread count.
+ *
+ * Every file carries the simulated time as field data "TimeValue".  The
+ * *_write_* forms stream the file through a write callback (called several
+ * times, in order); the *_save_* forms write to a path, through a temporary
+ * file "path.tmp" renamed over path on success, so that a failed save leaves
+ * an existing file untouched.  Host-owned I/O: nothing is written unless the
+ * host calls these. */
+typedef struct granula_vtk granula_vtk;
+
+/* Create a VTK writer in ctx, zlib level 1 (on particle data levels 6 and 9
+ * were measured to save under 1.5 % of the size for 2-15 times the time;
+ * docs/paraview.md). */
+GRANULA_API int granula_vtk_create(granula_ctx *ctx, granula_vtk **vtk);
+/* Destroy (NULL accepted). */
+GRANULA_API int granula_vtk_destroy(granula_vtk *vtk);
+/* zlib level 1 (fastest) .. 9 (smallest), or 0 for uncompressed binary
+ * (no compressor attribute; each array is a UInt64 byte count + raw data). */
+GRANULA_API int granula_vtk_set_compression(granula_vtk *vtk, int level);
+
+/* Particles as PolyData (.vtp): one point and one vertex cell per particle,
+ * in ascending id order.  Point data: "id" (Int64), "radius", "velocity",
+ * "omega", "force", "fluid_force" (Float64; 1 or 3 components, the fields
+ * GRANULA_P_*), "material", "coordination" (Int32), "fixed" (UInt8). */
+GRANULA_API int granula_vtk_write_particles(granula_vtk *vtk, const granula_particles *ps, granula_write_fn write,
+                                            void *user);
+GRANULA_API int granula_vtk_save_particles(granula_vtk *vtk, const granula_particles *ps, const char *path);
+
+/* Contacts of the last step as PolyData lines for force chains
+ * (granula_particles_get_contacts order): contact c is the line from the
+ * centre of particle i to the centre of j (to the contact point for a wall
+ * contact), points 2c and 2c+1.  Cell data: "ids" (Int64, 2: id_i, id_j,
+ * id_j = -1 - wall for a wall), "normal_force", "tangential_force" (Float64,
+ * 3, force on i), "normal_force_magnitude" (Float64), "contact_point" (3). */
+GRANULA_API int granula_vtk_write_contacts(granula_vtk *vtk, const granula_particles *ps, granula_write_fn write,
+                                           void *user);
+GRANULA_API int granula_vtk_save_contacts(granula_vtk *vtk, const granula_particles *ps, const char *path);
+
+/* The fluid grid as ImageData (.vti): WholeExtent 0..n per axis, Origin =
+ * lo, Spacing = the cell sizes (granula_grid_get_geometry); cell data, x
+ * fastest: "velocity" (3), "pressure", "porosity", and with the k-epsilon
+ * model "k", "epsilon", "nu_t" (Float64).  Excess pore pressure is not
+ * written (the grid does not expose its hydrostatic reference). */
+GRANULA_API int granula_vtk_write_grid(granula_vtk *vtk, const granula_grid *g, granula_write_fn write, void *user);
+GRANULA_API int granula_vtk_save_grid(granula_vtk *vtk, const granula_grid *g, const char *path);
+
+/* ---- .pvd collections (time series for ParaView) ----
+ * A list of (time, file name) entries written as a ParaView collection.
+ * File names are stored as given (copied); ParaView resolves relative names
+ * against the directory of the .pvd file.  Rewriting the collection after
+ * each frame lets ParaView open a run while it is in progress. */
+typedef struct granula_pvd granula_pvd;
+
+GRANULA_API int granula_pvd_create(granula_ctx *ctx, granula_pvd **pvd);
+GRANULA_API int granula_pvd_destroy(granula_pvd *pvd);
+/* Append an entry (time finite; file a non-empty null-terminated string
+ * without control characters, copied). */
+GRANULA_API int granula_pvd_add(granula_pvd *pvd, double time, const char *file);
+/* Number of entries. */
+GRANULA_API int granula_pvd_count(const granula_pvd *pvd, int64_t *n);
+/* Write the collection through a callback, or to a path (via path.tmp). */
+GRANULA_API int granula_pvd_write(const granula_pvd *pvd, granula_write_fn write, void *user);
+GRANULA_API int granula_pvd_save(const granula_pvd *pvd, const char *path);
 
 /* ---- io: end ---- */
 
