@@ -365,6 +365,308 @@ typedef struct granula_coupler granula_coupler;
 
 /* ---- coupler: end ---- */
 
+/* ---- scene: begin ---- */
+
+/* ======================================================================
+ * Scene building and measurements (the thesis's experiments)
+ *
+ * Helpers built on the public particles API only: particle-size
+ * distributions, random loose packing, rough floors, gravity deposition,
+ * servo-controlled triaxial walls, and the micro-macro measurements of
+ * Zhao thesis Ch. 3.1.3-3.1.4, 4.3 and 5.  See docs/experiments.md and
+ * docs/measurements.md for the equations and their sources.
+ *
+ * Functions named granula_measure_* read a granula_particles; functions
+ * named after a quantity without a handle (granula_stress_from_contacts,
+ * granula_porosity_spheres, ...) work on caller arrays, so that the same
+ * formula can be applied to hand-made or saved data.  Stress is reported
+ * with compression positive, as in the thesis (ERRATA 5).
+ * ====================================================================== */
+
+/* -- Particle-size distributions ------------------------------------- */
+
+typedef struct granula_psd granula_psd;
+
+/* Basis of a tabulated cumulative curve (granula_psd_create_table). */
+#define GRANULA_PSD_BY_NUMBER 1 /* fraction of the number of particles finer than d */
+#define GRANULA_PSD_BY_MASS 2   /* fraction of the mass finer than d (a sieve curve) */
+
+/* A tabulated cumulative curve: npts >= 2 strictly increasing diameters
+ * diam[] (m, > 0) and non-decreasing percent_passing[] from 0 (first) to
+ * 100 (last).  Between table points the cumulative curve is linear in d
+ * (so the chosen basis has a piecewise-uniform density in d).  With
+ * basis GRANULA_PSD_BY_MASS (e.g. thesis Fig. 4-1) particles are drawn so
+ * that their MASS follows the curve: the number density is the mass
+ * density times d^-3.  The PRNG (xoshiro256**, seeded through splitmix64)
+ * lives in the handle: the same seed gives the same diameters on every
+ * platform.  Tables are copied.  On failure *psd is NULL. */
+GRANULA_API int granula_psd_create_table(granula_ctx *ctx, size_t npts, const double *diam,
+                                         const double *percent_passing, int basis, uint64_t seed,
+                                         granula_psd **psd);
+/* Uniform in diameter (by number) over [dmin, dmax]; dmin == dmax gives a
+ * monodisperse sample. */
+GRANULA_API int granula_psd_create_uniform(granula_ctx *ctx, double dmin, double dmax, uint64_t seed,
+                                           granula_psd **psd);
+/* NULL accepted. */
+GRANULA_API int granula_psd_destroy(granula_psd *psd);
+/* Restart the handle's random stream from seed. */
+GRANULA_API int granula_psd_seed(granula_psd *psd, uint64_t seed);
+/* Draw n diameters (m) into diam[n] (advances the stream). */
+GRANULA_API int granula_psd_sample(granula_psd *psd, size_t n, double *diam);
+/* Cumulative fraction (0..1) finer than d, by number (basis =
+ * GRANULA_PSD_BY_NUMBER) or by mass (GRANULA_PSD_BY_MASS), whatever basis
+ * the distribution was created with. */
+GRANULA_API int granula_psd_cdf(const granula_psd *psd, double d, int basis, double *fraction);
+/* Smallest and largest diameter that can be drawn (either may be NULL). */
+GRANULA_API int granula_psd_range(const granula_psd *psd, double *dmin, double *dmax);
+/* Mean particle volume, E[pi d^3 / 6] by number (m^3): box volume times
+ * (1 - porosity) / mean volume is the particle count of a target porosity. */
+GRANULA_API int granula_psd_mean_volume(const granula_psd *psd, double *volume);
+
+/* -- Samples ---------------------------------------------------------- */
+
+/* Random non-overlapping insertion (a loose, random-sequential-addition
+ * packing) of up to n spheres with diameters drawn from psd into the box
+ * [lo, hi].  Along a non-periodic axis every sphere lies wholly inside the
+ * box; along a periodic axis (periodic[k] != 0; periodic may be NULL)
+ * centres fill [lo, hi) and separations use the nearest image.  Spheres
+ * are placed largest first, each at up to max_tries (>= 1) uniformly random
+ * centres from a PRNG seeded with seed, and dropped if every try overlaps
+ * (surface gap below gap >= 0).  Writes the placed spheres' centres
+ * (pos[3n]) and radii (radius[n]) in placement order, their number to
+ * *placed and the box porosity 1 - sum V_p / V_box to *porosity (either
+ * may be NULL).  Reproducible from the two seeds.  Uses a cell grid: cost
+ * is O(n * max_tries) for a loose packing.  Nothing is added to a particle
+ * system: pass the arrays to granula_particles_add. */
+GRANULA_API int granula_pack_random(granula_psd *psd, uint64_t seed, const double lo[3], const double hi[3],
+                                    const int periodic[3], size_t n, int max_tries, double gap, double *pos,
+                                    double *radius, size_t *placed, double *porosity);
+
+/* A rough floor: one layer of fixed particles (diameters from psd, material
+ * mat) on a hexagonal lattice of spacing dmax(1 + 1e-6) covering
+ * x in [lo[0], hi[0]), y in [lo[1], hi[1]), each resting on the plane
+ * z = z_floor (centre at z_floor + r).  The lattice spacing is stretched so
+ * that it tiles a periodic axis exactly.  The particles are added to ps and
+ * fixed (granula_particles_set_fixed); their count is written to *count and
+ * the first id to *first_id (ids are consecutive; either may be NULL).
+ * Holes in the layer are smaller than dmax: add a plane wall at z_floor
+ * if small grains must not fall through. */
+GRANULA_API int granula_scene_add_floor(granula_particles *ps, granula_psd *psd, const double lo[2],
+                                        const double hi[2], const int periodic[2], double z_floor, int mat,
+                                        int64_t *first_id, int64_t *count);
+
+/* Gravity deposition: step ps in chunks of check_every (>= 1) steps until
+ * the total kinetic energy (translational + rotational) of the free
+ * particles falls below ke_threshold (J) or t_max (s) of simulated time
+ * has passed.  *settled (may be NULL) is 1 if the threshold was reached, 0
+ * if t_max ran out (both return GRANULA_OK; the state has advanced).  If
+ * box_lo and box_hi are not NULL, the porosity of that box (as
+ * granula_measure_porosity) is written to *porosity.  A stepping error is
+ * returned as is. */
+GRANULA_API int granula_scene_deposit(granula_particles *ps, double ke_threshold, double t_max,
+                                      int64_t check_every, const double box_lo[3], const double box_hi[3],
+                                      double *porosity, int *settled);
+
+/* -- Servo-controlled (stress-controlled) walls: drained triaxial tests -- */
+
+typedef struct granula_triaxial granula_triaxial;
+
+/* Values written by granula_triaxial_state (GRANULA_TX_STATE
+ * doubles).  Stresses are wall forces over the current face areas,
+ * compression positive; axis 2 (z) is axial ("1" in soil mechanics),
+ * x and y are lateral.  Strains are compression positive (thesis 4.3.1.2):
+ * eps_i = -(l_i - L_i) / L_i, eps_v = -(V - V_0) / V_0, with L, V_0 taken
+ * at the start of shearing (at creation before that). */
+#define GRANULA_TX_SXX 0      /* mean of the two x walls, Pa */
+#define GRANULA_TX_SYY 1
+#define GRANULA_TX_SZZ 2
+#define GRANULA_TX_P 3        /* mean stress (s1 + s2 + s3) / 3, Eq. 4.4 */
+#define GRANULA_TX_Q 4        /* deviator s_zz - (s_xx + s_yy) / 2, Eq. 4.5 */
+#define GRANULA_TX_EPS_AXIAL 5
+#define GRANULA_TX_EPS_VOL 6
+#define GRANULA_TX_SIN_PHI 7  /* mobilised (s1 - s3) / (s1 + s3), s1 = s_zz, s3 = lateral mean */
+#define GRANULA_TX_POROSITY 8 /* 1 - sum V_p / V_box of the free particles (all inside) */
+#define GRANULA_TX_VOLUME 9   /* current box volume, m^3 */
+#define GRANULA_TX_LX 10      /* current box edge lengths, m (3 values) */
+#define GRANULA_TX_STATE 13
+
+/* Create a triaxial cell: six plane walls of material wall_mat on the faces
+ * of [lo, hi], normals inward, added to ps (which should hold the sample,
+ * entirely inside the box, and no gravity).  kn is the particle-wall normal
+ * stiffness (N/m) used for the servo gain.  The walls stay in ps after
+ * destruction of the handle. */
+GRANULA_API int granula_triaxial_create(granula_particles *ps, const double lo[3], const double hi[3],
+                                        int wall_mat, double kn, granula_triaxial **tx);
+GRANULA_API int granula_triaxial_destroy(granula_triaxial *tx);
+/* Servo parameters.  Every `interval` steps (>= 1) each servo wall gets the
+ * velocity v = G (sigma - sigma_target), with the gain of Itasca PFC's
+ * servo, G = alpha A / (kn N_c interval dt), N_c the wall's contact count
+ * (at least 1), A its area, 0 < alpha <= 1 the fraction of the stress error
+ * removed per update (default 0.5), and |v| capped at vmax (m/s; default
+ * 0 = no cap).  Defaults: interval 10, alpha 0.5, vmax 0. */
+GRANULA_API int granula_triaxial_set_servo(granula_triaxial *tx, double alpha, int64_t interval, double vmax);
+/* Isotropic compression: servo all six walls toward the pressure p0 (Pa,
+ * > 0), in chunks of `interval` steps, until every wall stress is within
+ * rel_tol of p0 and the free particles' kinetic energy is below
+ * ke_threshold (J), or max_steps steps have been taken.  *reached (may be
+ * NULL) is 1 if converged.  The walls are stopped on return. */
+GRANULA_API int granula_triaxial_compress(granula_triaxial *tx, double p0, double rel_tol, double ke_threshold,
+                                          int64_t max_steps, int *reached);
+/* Start deviatoric shear: the reference lengths and volume are taken now;
+ * the two z walls then approach each other at the constant engineering
+ * axial strain rate `rate` (1/s, > 0), each with speed rate L_z0 / 2,
+ * while the four lateral walls are servo-controlled to the lateral stress
+ * sigma3 (Pa, > 0). */
+GRANULA_API int granula_triaxial_start_shear(granula_triaxial *tx, double rate, double sigma3);
+/* Advance nsteps (rounded up to whole servo intervals) in the current
+ * stage (shear if started, else holding the last compression target). */
+GRANULA_API int granula_triaxial_step(granula_triaxial *tx, int64_t nsteps);
+/* Copy the current state (GRANULA_TX_STATE doubles, GRANULA_TX_*). */
+GRANULA_API int granula_triaxial_state(const granula_triaxial *tx, double *state);
+/* Wall indices in ps, order x-, x+, y-, y+, z-, z+ (6 ints). */
+GRANULA_API int granula_triaxial_walls(const granula_triaxial *tx, int walls[6]);
+
+/* -- Stress, porosity, coordination ------------------------------------ */
+
+/* Love-Weber average stress (ERRATA 5; Thornton and Antony 2000; Zhao
+ * thesis Eq. 3.7) over the box [lo, hi] from ncontacts contacts in the
+ * layout of granula_particles_get_contacts (GRANULA_CONTACT_DATA doubles
+ * each):  sigma_ij = -(1/V) sum_c f_i^c l_j^c, f the force (normal +
+ * tangential) on particle i, l the branch vector from i's centre to j's
+ * centre (to the contact point for a wall contact), summed over contacts
+ * whose contact point lies in [lo, hi).  Compression positive.  A wall
+ * contributes only its particle's half, so over a box holding a whole
+ * sample in equilibrium the result equals the wall tractions.  sigma is
+ * 9 doubles, row-major (not symmetrised). */
+GRANULA_API int granula_stress_from_contacts(granula_ctx *ctx, size_t ncontacts, const double *data,
+                                             const double lo[3], const double hi[3], double sigma[9]);
+/* The same from the contacts of the last step of ps. */
+GRANULA_API int granula_measure_stress(const granula_particles *ps, const double lo[3], const double hi[3],
+                                       double sigma[9]);
+/* Principal values of the symmetric part of the 3x3 tensor s (row-major),
+ * in descending order (closed-form trigonometric solution of the cubic,
+ * Smith 1961), and optionally (vectors != NULL) unit eigenvectors as the
+ * rows of vectors[9].  ctx may be NULL (no message recorded). */
+GRANULA_API int granula_principal_values(granula_ctx *ctx, const double s[9], double values[3], double *vectors);
+
+/* Porosity 1 - V_solid / V_box of the box [lo, hi] holding n spheres
+ * (centres pos[3n], radii radius[n]).  Each sphere's volume inside the box
+ * is its volume minus the exact spherical caps cut off by each face
+ * (V_cap = pi h^2 (3r - h) / 3); the volume beyond two faces at once (near
+ * an edge or corner of the box) is counted twice and is the only error.
+ * It is bounded per sphere and the bound on the porosity error is written
+ * to *error_bound (may be NULL): the true porosity lies in
+ * [*porosity - *error_bound, *porosity].  Every box side must be at least
+ * the largest diameter of a sphere that touches the box. */
+GRANULA_API int granula_porosity_spheres(granula_ctx *ctx, size_t n, const double *pos, const double *radius,
+                                         const double lo[3], const double hi[3], double *porosity,
+                                         double *error_bound);
+/* The same for all particles (free and fixed) of ps. */
+GRANULA_API int granula_measure_porosity(const granula_particles *ps, const double lo[3], const double hi[3],
+                                         double *porosity, double *error_bound);
+/* Bulk coordination number (Zhao thesis Eq. 3.8): the mean number of
+ * contacts of the free particles whose centres lie in [lo, hi), counting
+ * particle-particle contacts and, if with_walls != 0, wall contacts.
+ * *n_particles (may be NULL) gets the number of particles averaged over;
+ * with none, *coordination is 0. */
+GRANULA_API int granula_measure_coordination(const granula_particles *ps, const double lo[3], const double hi[3],
+                                             int with_walls, double *coordination, int64_t *n_particles);
+
+/* -- Flow front, deposit profile, energies, fluxes (Zhao thesis Ch. 5) -- */
+
+/* Flow front (thesis Ch. 5.1): the coordinate x_f along axis (0, 1, 2) of
+ * the centre of the particle at which the mass counted from the front
+ * (largest coordinate) first reaches fraction (0 < fraction < 1, 0.01 for
+ * the thesis's 99%/1% split) of the total: less than fraction of the mass
+ * lies strictly ahead of x_f.  Arrays: pos[3n], mass[n]. */
+GRANULA_API int granula_front_position(granula_ctx *ctx, size_t n, const double *pos, const double *mass,
+                                       int axis, double fraction, double *x_front);
+/* The same over the free particles of ps. */
+GRANULA_API int granula_measure_front(const granula_particles *ps, int axis, double fraction, double *x_front);
+/* Where the grains of the outermost `fraction` came from (thesis Eq. 5.19):
+ * for the particles strictly ahead of the front of pos_final (as
+ * granula_front_position), writes hbar = (h0_i - z_base) / height, h0 the
+ * initial heights (n doubles, same order as pos_final), to hbar[] (room
+ * for n) and their number to *count. */
+GRANULA_API int granula_front_origin(granula_ctx *ctx, size_t n, const double *pos_final, const double *mass,
+                                     const double *h0, int axis, double fraction, double z_base, double height,
+                                     double *hbar, size_t *count);
+
+/* Deposit surface profile from contact points (thesis Ch. 5.3.1): split
+ * [x0, x1) along axis into nbins equal bins and write to height[b] the
+ * largest `up` coordinate (axis index up != axis) of the contact points of
+ * particle-particle contacts (ids with id_j >= 0; ids as in
+ * granula_particles_get_contacts) falling in bin b, NaN if none.  Grains
+ * with no contact (loose, flying) do not count.  The deposit height H_f
+ * is the largest value. */
+GRANULA_API int granula_profile_from_contacts(granula_ctx *ctx, size_t ncontacts, const int64_t *ids,
+                                              const double *data, int axis, int up, double x0, double x1,
+                                              size_t nbins, double *height);
+/* The same from the contacts of the last step of ps. */
+GRANULA_API int granula_measure_profile(const granula_particles *ps, int axis, int up, double x0, double x1,
+                                        size_t nbins, double *height);
+
+/* Energies of the column collapse (thesis Eqs. 5.8-5.11), written to
+ * out[GRANULA_ENERGY_COUNT]: E0 = M |g| H / 2, Ep = sum m |g| h (h the
+ * height above the point ref along -g), Ek translational, Ek rotational
+ * (I = 2 m r^2 / 5), E_diss = E0 - Ep - Ek.  Arrays: pos, vel, omega
+ * (3n each; omega may be NULL), mass, radius (n each).  g: gravity vector
+ * (nonzero); H: initial column height. */
+#define GRANULA_ENERGY_E0 0
+#define GRANULA_ENERGY_EP 1
+#define GRANULA_ENERGY_EK_TRANS 2
+#define GRANULA_ENERGY_EK_ROT 3
+#define GRANULA_ENERGY_DISS 4
+#define GRANULA_ENERGY_COUNT 5
+GRANULA_API int granula_energies(granula_ctx *ctx, size_t n, const double *pos, const double *vel,
+                                 const double *omega, const double *mass, const double *radius, const double g[3],
+                                 const double ref[3], double height, double *out);
+/* The same over the free particles of ps (M is their total mass). */
+GRANULA_API int granula_measure_energies(const granula_particles *ps, const double g[3], const double ref[3],
+                                         double height, double *out);
+
+/* Fluxes through a vertical section (thesis Eqs. 5.13-5.16).  A particle
+ * crosses the plane x_axis = xs between two samples if its coordinate went
+ * from below xs to at least xs (counted +1) or back (-1).  Crossings are
+ * binned by their `up` coordinate after the step into nlayers equal layers
+ * of [z_lo, z_hi) (crossings outside go to the total only).  For the total
+ * (row 0) and each layer (rows 1..nlayers, bottom up) five values are
+ * written, GRANULA_FLUX_COUNT per row:
+ *   P  = (dE / dt) 2 / (M sqrt(g^3 H))   normalised kinetic-energy flux, Eq. 5.14
+ *         (E = translational + rotational kinetic energy of the crossers)
+ *   Fx, Fy, Fz = (dp / dt) / (M g)        normalised momentum flux, Eq. 5.16
+ *   Q  = (dm / M) / (dt / sqrt(H / g))    normalised mass flux (thesis Fig. 5-29c)
+ * with M the column mass, H its initial height, g = |gravity|.
+ * x_before[n]: the particles' coordinate along axis at the previous sample;
+ * pos, vel, omega (omega may be NULL), mass, radius: their state now;
+ * dt: time between the samples.  out: (nlayers + 1) * GRANULA_FLUX_COUNT. */
+#define GRANULA_FLUX_P 0
+#define GRANULA_FLUX_FX 1
+#define GRANULA_FLUX_FY 2
+#define GRANULA_FLUX_FZ 3
+#define GRANULA_FLUX_MASS 4
+#define GRANULA_FLUX_COUNT 5
+GRANULA_API int granula_section_flux(granula_ctx *ctx, size_t n, const double *x_before, const double *pos,
+                                     const double *vel, const double *omega, const double *mass,
+                                     const double *radius, int axis, double xs, int up, double z_lo, double z_hi,
+                                     size_t nlayers, double dt, double M, double H, double g, double *out);
+
+/* A section tracker over a particle system: remembers each free
+ * particle's coordinate (by id) at the last sample, so that successive
+ * calls of granula_section_sample give the fluxes over each interval. */
+typedef struct granula_section granula_section;
+/* Parameters as granula_section_flux; the first sample is taken now. */
+GRANULA_API int granula_section_create(granula_particles *ps, int axis, double xs, int up, double z_lo,
+                                       double z_hi, size_t nlayers, double M, double H, double g,
+                                       granula_section **sec);
+GRANULA_API int granula_section_destroy(granula_section *sec);
+/* Fluxes since the previous sample (out as granula_section_flux; the
+ * interval is the simulated time elapsed, which must be > 0).  Particles
+ * added or removed in between are ignored. */
+GRANULA_API int granula_section_sample(granula_section *sec, double *out);
+
+/* ---- scene: end ---- */
+
 /* ======================================================================
  * Output, checkpoint and restart
  * ====================================================================== */

@@ -1,0 +1,622 @@
+/* Scene helpers and measurements: PSDs, random packing, Love-Weber stress,
+ * principal values, porosity, flow front, profile, energies, fluxes; and,
+ * with the DEM engine, floor, deposition and the servo triaxial cell. */
+#include "check_util.h"
+
+#include <stdio.h>
+#include <string.h>
+
+static const double PI = 3.14159265358979323846;
+
+/* ------------------------------------------------------------------ PSD */
+
+static int cmp_d(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x > y) - (x < y);
+}
+
+/* Kolmogorov-Smirnov statistic of sorted samples against a CDF callback. */
+typedef double (*cdf_fn)(void *user, double x);
+static double ks_stat(const double *sorted, size_t n, cdf_fn F, void *user) {
+  double D = 0;
+  for (size_t i = 0; i < n; i++) {
+    double f = F(user, sorted[i]);
+    double a = fabs(f - (double)i / (double)n), b = fabs((double)(i + 1) / (double)n - f);
+    if (a > D) D = a;
+    if (b > D) D = b;
+  }
+  return D;
+}
+
+static double psd_cdf_number(void *user, double x) {
+  double F;
+  granula_psd_cdf((granula_psd *)user, x, GRANULA_PSD_BY_NUMBER, &F);
+  return F;
+}
+
+typedef struct {
+  double a, b;
+} range;
+static double uniform_cdf(void *user, double x) {
+  range *r = user;
+  return x <= r->a ? 0 : x >= r->b ? 1 : (x - r->a) / (r->b - r->a);
+}
+
+/* The KS critical value for significance 0.001 is 1.949 / sqrt(N)
+ * (Kolmogorov's limit distribution, accurate for N > 100): a correct
+ * sampler exceeds it with probability 1e-3; the seeds are fixed, so the
+ * test is deterministic. */
+#define KS_C001 1.949
+#define NKS 20000
+
+START_TEST(psd_uniform_ks_and_seed) {
+  granula_ctx *c = gr_ctx();
+  granula_psd *p;
+  GR_OK(c, granula_psd_create_uniform(c, 1e-3, 2e-3, 42, &p));
+  double *d = malloc(NKS * sizeof *d), *e = malloc(NKS * sizeof *e);
+  GR_OK(c, granula_psd_sample(p, NKS, d));
+  /* reproducible: reseeding repeats the stream, bit for bit */
+  GR_OK(c, granula_psd_seed(p, 42));
+  GR_OK(c, granula_psd_sample(p, NKS, e));
+  ck_assert(memcmp(d, e, NKS * sizeof *d) == 0);
+  GR_OK(c, granula_psd_seed(p, 43));
+  GR_OK(c, granula_psd_sample(p, NKS, e));
+  ck_assert(memcmp(d, e, NKS * sizeof *d) != 0);
+  for (size_t i = 0; i < NKS; i++) ck_assert(d[i] >= 1e-3 && d[i] <= 2e-3);
+  qsort(d, NKS, sizeof *d, cmp_d);
+  range r = {1e-3, 2e-3};
+  double D = ks_stat(d, NKS, uniform_cdf, &r);
+  ck_assert_msg(D < KS_C001 / sqrt(NKS), "KS D = %g >= %g", D, KS_C001 / sqrt(NKS));
+  /* power: the same sample is far from a uniform law on [1, 2.2] mm */
+  range wrong = {1e-3, 2.2e-3};
+  ck_assert(ks_stat(d, NKS, uniform_cdf, &wrong) > 3 * KS_C001 / sqrt(NKS));
+  double v;
+  GR_OK(c, granula_psd_mean_volume(p, &v));
+  /* E[pi d^3/6] for d ~ U(a, b): pi (b^4 - a^4) / (24 (b - a)) */
+  ck_assert(gr_reldiff(v, PI * (16e-12 - 1e-12) / (24 * 1e-3)) < 1e-12);
+  /* monodisperse */
+  granula_psd *m;
+  GR_OK(c, granula_psd_create_uniform(c, 2e-3, 2e-3, 1, &m));
+  GR_OK(c, granula_psd_sample(m, 10, e));
+  for (int i = 0; i < 10; i++) ck_assert(e[i] == 2e-3);
+  granula_psd_destroy(m);
+  free(d);
+  free(e);
+  granula_psd_destroy(p);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
+/* A sieve curve with the thesis's features (Table 4-1 / Fig. 4-1 /
+ * Appendix C): D10 = 2 mm, dmax / dmin = 2.  (Fig. 4-1 itself is not in
+ * the text extraction; this is a reconstruction, see docs/experiments.md.) */
+static const double SIEVE_D[5] = {1.8e-3, 2.0e-3, 2.4e-3, 3.0e-3, 3.6e-3};
+static const double SIEVE_P[5] = {0, 10, 50, 85, 100};
+
+START_TEST(psd_mass_curve_reproduced) {
+  granula_ctx *c = gr_ctx();
+  granula_psd *p;
+  GR_OK(c, granula_psd_create_table(c, 5, SIEVE_D, SIEVE_P, GRANULA_PSD_BY_MASS, 7, &p));
+  /* the curve itself is the table at its points */
+  for (int k = 0; k < 5; k++) {
+    double F;
+    GR_OK(c, granula_psd_cdf(p, SIEVE_D[k], GRANULA_PSD_BY_MASS, &F));
+    ck_assert_msg(fabs(F - SIEVE_P[k] / 100) < 1e-12, "F(%g) = %g", SIEVE_D[k], F);
+  }
+  double *d = malloc(NKS * sizeof *d);
+  GR_OK(c, granula_psd_sample(p, NKS, d));
+  /* independent check straight from the table: the sample's MASS fraction
+   * finer than each sieve size.  Its standard error with weights d^3
+   * (spread 8x) is below sqrt(0.25 / (0.8 N)) = 0.004; tolerance 0.02 is
+   * 5 standard errors. */
+  double mtot = 0;
+  for (size_t i = 0; i < NKS; i++) mtot += d[i] * d[i] * d[i];
+  double worst = 0;
+  for (int k = 1; k < 4; k++) {
+    double mf = 0;
+    for (size_t i = 0; i < NKS; i++)
+      if (d[i] < SIEVE_D[k]) mf += d[i] * d[i] * d[i];
+    double err = fabs(mf / mtot - SIEVE_P[k] / 100);
+    if (err > worst) worst = err;
+  }
+  ck_assert_msg(worst < 0.02, "mass fraction error %g", worst);
+  /* KS against the number CDF implied by the curve */
+  qsort(d, NKS, sizeof *d, cmp_d);
+  double D = ks_stat(d, NKS, psd_cdf_number, p);
+  ck_assert_msg(D < KS_C001 / sqrt(NKS), "KS D = %g", D);
+  /* power: reading the sieve curve as a number curve is detectably wrong */
+  granula_psd *wrong;
+  GR_OK(c, granula_psd_create_table(c, 5, SIEVE_D, SIEVE_P, GRANULA_PSD_BY_NUMBER, 7, &wrong));
+  ck_assert(ks_stat(d, NKS, psd_cdf_number, wrong) > 3 * KS_C001 / sqrt(NKS));
+  granula_psd_destroy(wrong);
+  free(d);
+  granula_psd_destroy(p);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
+START_TEST(psd_errors) {
+  granula_ctx *c = gr_ctx();
+  granula_psd *p = (granula_psd *)1;
+  char msg[256];
+  ck_assert_int_eq(granula_psd_create_uniform(c, 2e-3, 1e-3, 0, &p), GRANULA_E_INVALID);
+  ck_assert_ptr_null(p);
+  granula_ctx_last_error(c, msg, sizeof msg);
+  ck_assert_ptr_nonnull(strstr(msg, "dmin"));
+  const double dd[3] = {1, 2, 2}, pp[3] = {0, 50, 100}, pq[3] = {0, 60, 50}, pr[3] = {5, 50, 100};
+  ck_assert_int_eq(granula_psd_create_table(c, 3, dd, pp, GRANULA_PSD_BY_MASS, 0, &p), GRANULA_E_INVALID);
+  const double de[3] = {1, 2, 3};
+  ck_assert_int_eq(granula_psd_create_table(c, 3, de, pq, GRANULA_PSD_BY_MASS, 0, &p), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_psd_create_table(c, 3, de, pr, GRANULA_PSD_BY_MASS, 0, &p), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_psd_create_table(c, 3, de, pp, 0, 0, &p), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_psd_create_table(c, 1, de, pp, GRANULA_PSD_BY_MASS, 0, &p), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_psd_create_table(c, 3, NULL, pp, GRANULA_PSD_BY_MASS, 0, &p), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_psd_sample(NULL, 1, NULL), GRANULA_E_INVALID);
+  GR_OK(c, granula_psd_create_table(c, 3, de, pp, GRANULA_PSD_BY_MASS, 0, &p));
+  ck_assert_int_eq(granula_psd_sample(p, 3, NULL), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_psd_cdf(p, 1.5, 99, NULL), GRANULA_E_INVALID);
+  granula_psd_destroy(p);
+  ck_assert_int_eq(granula_psd_destroy(NULL), GRANULA_OK);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
+/* --------------------------------------------------------- random packing */
+
+static double min_gap(size_t n, const double *x, const double *r, const double *len, const int *per) {
+  double g = INFINITY;
+  for (size_t i = 0; i < n; i++)
+    for (size_t j = i + 1; j < n; j++) {
+      double d2 = 0;
+      for (int k = 0; k < 3; k++) {
+        double d = x[3 * i + k] - x[3 * j + k];
+        if (per && per[k]) d -= len[k] * nearbyint(d / len[k]);
+        d2 += d * d;
+      }
+      double s = sqrt(d2) - r[i] - r[j];
+      if (s < g) g = s;
+    }
+  return g;
+}
+
+START_TEST(pack_no_overlap_reproducible) {
+  granula_ctx *c = gr_ctx();
+  granula_psd *p;
+  GR_OK(c, granula_psd_create_table(c, 5, SIEVE_D, SIEVE_P, GRANULA_PSD_BY_MASS, 11, &p));
+  const size_t n = 3000;
+  const double lo[3] = {0, 0, 0}, hi[3] = {0.04, 0.03, 0.06};
+  double *x = malloc(3 * n * sizeof *x), *r = malloc(n * sizeof *r);
+  double *x2 = malloc(3 * n * sizeof *x), *r2 = malloc(n * sizeof *r);
+  size_t m, m2;
+  double phi, phi2;
+  GR_OK(c, granula_pack_random(p, 5, lo, hi, NULL, n, 50, 0.0, x, r, &m, &phi));
+  ck_assert_msg(m > n / 2, "placed %zu of %zu", m, n);
+  double len[3] = {hi[0], hi[1], hi[2]};
+  ck_assert_msg(min_gap(m, x, r, len, NULL) >= 0, "overlap");
+  for (size_t i = 0; i < m; i++)
+    for (int k = 0; k < 3; k++) ck_assert(x[3 * i + k] - r[i] >= lo[k] && x[3 * i + k] + r[i] <= hi[k]);
+  /* porosity as reported = 1 - sum V / V_box */
+  double vs = 0;
+  for (size_t i = 0; i < m; i++) vs += 4.0 / 3.0 * PI * r[i] * r[i] * r[i];
+  ck_assert(gr_reldiff(phi, 1 - vs / (hi[0] * hi[1] * hi[2])) < 1e-12);
+  /* the same seeds reproduce the packing bit for bit */
+  GR_OK(c, granula_psd_seed(p, 11));
+  GR_OK(c, granula_pack_random(p, 5, lo, hi, NULL, n, 50, 0.0, x2, r2, &m2, &phi2));
+  ck_assert_uint_eq(m, m2);
+  ck_assert(memcmp(x, x2, 3 * m * sizeof *x) == 0 && memcmp(r, r2, m * sizeof *r) == 0);
+  /* periodic in x and y, with a surface gap, nearest-image separations */
+  const int per[3] = {1, 1, 0};
+  GR_OK(c, granula_psd_seed(p, 11));
+  GR_OK(c, granula_pack_random(p, 6, lo, hi, per, n, 50, 1e-4, x2, r2, &m2, &phi2));
+  ck_assert(memcmp(x, x2, 3 * (m < m2 ? m : m2) * sizeof *x) != 0);
+  ck_assert_msg(min_gap(m2, x2, r2, len, per) >= 1e-4 * (1 - 1e-9), "gap violated");
+  for (size_t i = 0; i < m2; i++) ck_assert(x2[3 * i] >= 0 && x2[3 * i] < hi[0] && x2[3 * i + 2] - r2[i] >= 0);
+  /* errors: box thinner than dmax */
+  const double thin[3] = {0.04, 0.03, 0.003};
+  ck_assert_int_eq(granula_pack_random(p, 5, lo, thin, NULL, n, 50, 0.0, x, r, &m, &phi), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_pack_random(p, 5, lo, hi, NULL, n, 0, 0.0, x, r, &m, &phi), GRANULA_E_INVALID);
+  free(x), free(r), free(x2), free(r2);
+  granula_psd_destroy(p);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
+START_TEST(pack_and_psd_fault_injection) {
+  gr_fail_alloc a = {-1, 0, 0};
+  granula_ctx *c = NULL;
+  ck_assert_int_eq(granula_ctx_create(gr_fail_alloc_fn, &a, &c), GRANULA_OK);
+  double x[300], r[100];
+  int ok = 0;
+  for (long k = 0; k < 20 && !ok; k++) {
+    a.budget = a.count + k;
+    granula_psd *p = NULL;
+    int st = granula_psd_create_table(c, 5, SIEVE_D, SIEVE_P, GRANULA_PSD_BY_MASS, 3, &p);
+    if (st != GRANULA_OK) {
+      ck_assert_int_eq(st, GRANULA_E_NOMEM);
+      ck_assert_ptr_null(p);
+      continue;
+    }
+    const double lo[3] = {0, 0, 0}, hi[3] = {0.02, 0.02, 0.02};
+    size_t m = 99;
+    st = granula_pack_random(p, 1, lo, hi, NULL, 100, 20, 0, x, r, &m, NULL);
+    if (st != GRANULA_OK) {
+      ck_assert_int_eq(st, GRANULA_E_NOMEM);
+      ck_assert_uint_eq(m, 99); /* nothing written */
+    } else {
+      ok = 1;
+    }
+    granula_psd_destroy(p);
+    ck_assert_int_eq(a.live, 1); /* only the context */
+  }
+  ck_assert(ok);
+  a.budget = -1;
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+  ck_assert_int_eq(a.live, 0);
+}
+END_TEST
+
+/* ------------------------------------------------- Love-Weber stress */
+
+/* Simple cubic lattice of spacing a, every vertical contact carrying a
+ * compressive normal force Fz and every x contact Fx: the exact average
+ * stress over a box of whole cells is sigma_zz = Fz / a^2,
+ * sigma_xx = Fx / a^2, zero elsewhere. */
+START_TEST(stress_cubic_lattice) {
+  granula_ctx *c = gr_ctx();
+  const int nx = 4, ny = 3, nz = 5;
+  const double a = 2e-3, Fz = 3.5, Fx = 1.25;
+  size_t nc = 0, cap = (size_t)(nx + 2) * (ny + 2) * (nz + 2) * 2;
+  double *data = calloc(cap * GRANULA_CONTACT_DATA, sizeof *data);
+  /* sites at (i + 1/2) a, i = -1 .. n; contacts between neighbours */
+  for (int i = -1; i <= nx; i++)
+    for (int j = -1; j <= ny; j++)
+      for (int k = -1; k <= nz; k++) {
+        double xi[3] = {(i + 0.5) * a, (j + 0.5) * a, (k + 0.5) * a};
+        for (int dir = 0; dir < 3; dir += 2) { /* x and z neighbours */
+          double *d = data + nc * GRANULA_CONTACT_DATA;
+          double F = dir == 2 ? Fz : Fx;
+          for (int q = 0; q < 3; q++) {
+            d[q] = xi[q] + (q == dir ? 0.5 * a : 0);  /* contact point */
+            d[3 + q] = q == dir ? a : 0;             /* branch i -> j */
+            d[6 + q] = q == dir ? -F : 0;            /* normal force on i: pushed away from j */
+            d[9 + q] = 0;
+          }
+          nc++;
+        }
+      }
+  const double lo[3] = {0, 0, 0}, hi[3] = {nx * a, ny * a, nz * a};
+  double s[9];
+  GR_OK(c, granula_stress_from_contacts(c, nc, data, lo, hi, s));
+  /* exact up to rounding of the sums: 1e-12 relative */
+  ck_assert_msg(gr_reldiff(s[8], Fz / (a * a)) < 1e-12, "szz %g vs %g", s[8], Fz / (a * a));
+  ck_assert_msg(gr_reldiff(s[0], Fx / (a * a)) < 1e-12, "sxx %g", s[0]);
+  for (int q = 1; q < 8; q++)
+    if (q != 4) ck_assert(fabs(s[q]) < 1e-12 * Fz / (a * a));
+  ck_assert(fabs(s[4]) < 1e-12 * Fz / (a * a));
+  /* tension is negative */
+  for (size_t q = 0; q < nc; q++)
+    for (int k = 6; k < 9; k++) data[q * GRANULA_CONTACT_DATA + k] *= -1;
+  GR_OK(c, granula_stress_from_contacts(c, nc, data, lo, hi, s));
+  ck_assert(gr_reldiff(s[8], -Fz / (a * a)) < 1e-12);
+  /* tangential forces enter too: a shear force on the z contacts gives
+   * sigma_xz = -(1/V) sum f_x l_z = T / a^2 for f_x = -T */
+  for (size_t q = 0; q < nc; q++) {
+    double *d = data + q * GRANULA_CONTACT_DATA;
+    if (d[5] != 0) d[9] = -0.5;
+  }
+  GR_OK(c, granula_stress_from_contacts(c, nc, data, lo, hi, s));
+  ck_assert(gr_reldiff(s[2], 0.5 / (a * a)) < 1e-12);
+  ck_assert(fabs(s[6]) < 1e-9);
+  ck_assert_int_eq(granula_stress_from_contacts(c, nc, data, hi, lo, s), GRANULA_E_INVALID);
+  free(data);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
+/* A column of N spheres of weight w on a wall: contact k (from the bottom,
+ * k = 0 the wall) carries (N - k) w.  Love-Weber over a box holding it:
+ * V sigma_zz = N w r (wall, half branch) + sum_{k=1}^{N-1} (N - k) w 2r
+ *            = w r N^2. */
+START_TEST(stress_column_on_wall) {
+  granula_ctx *c = gr_ctx();
+  const int N = 7;
+  const double r = 1e-3, w = 0.02;
+  double data[7 * GRANULA_CONTACT_DATA] = {0};
+  for (int k = 0; k < N; k++) {
+    double *d = data + k * GRANULA_CONTACT_DATA;
+    d[2] = 2 * r * k;                     /* contact point */
+    d[5] = k == 0 ? -r : 2 * r;           /* wall: centre -> contact point (down) */
+    d[8] = k == 0 ? N * w : -(N - k) * w; /* force on i (the lower particle; the particle itself for the wall) */
+  }
+  const double lo[3] = {-r, -r, -1e-9}, hi[3] = {r, r, 2 * r * N};
+  double s[9];
+  GR_OK(c, granula_stress_from_contacts(c, N, data, lo, hi, s));
+  double V = 2 * r * 2 * r * (2 * r * N + 1e-9);
+  ck_assert_msg(gr_reldiff(s[8], w * r * N * N / V) < 1e-12, "%g vs %g", s[8], w * r * N * N / V);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
+/* -------------------------------------------------- principal values */
+
+static void rot_matrix(double ax, double ay, double az, double R[9]) {
+  double cx = cos(ax), sx = sin(ax), cy = cos(ay), sy = sin(ay), cz = cos(az), sz = sin(az);
+  double Rx[9] = {1, 0, 0, 0, cx, -sx, 0, sx, cx}, Ry[9] = {cy, 0, sy, 0, 1, 0, -sy, 0, cy},
+         Rz[9] = {cz, -sz, 0, sz, cz, 0, 0, 0, 1}, T[9];
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) {
+      T[3 * i + j] = 0;
+      for (int k = 0; k < 3; k++) T[3 * i + j] += Ry[3 * i + k] * Rx[3 * k + j];
+    }
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) {
+      R[3 * i + j] = 0;
+      for (int k = 0; k < 3; k++) R[3 * i + j] += Rz[3 * i + k] * T[3 * k + j];
+    }
+}
+
+/* s = R diag(l) R^T; columns of R are the eigenvectors */
+static void make_tensor(const double l[3], const double R[9], double s[9]) {
+  for (int i = 0; i < 3; i++)
+    for (int j = 0; j < 3; j++) {
+      s[3 * i + j] = 0;
+      for (int k = 0; k < 3; k++) s[3 * i + j] += R[3 * i + k] * l[k] * R[3 * j + k];
+    }
+}
+
+START_TEST(principal_values_known) {
+  granula_ctx *c = gr_ctx();
+  const double cases[6][3] = {{3e5, 1e5, 1e5}, {5, 2, -1}, {2, 2, 1}, {7, 7, 7}, {1, -4, -4}, {1e5, 1e5 - 1e-3, 1e3}};
+  /* cases 2-5 have a repeated (or, case 5, 1e-8-close) pair */
+  double worst_val = 0, worst_rep = 0, worst_vec = 0;
+  for (int t = 0; t < 6; t++)
+    for (int rot = 0; rot < 4; rot++) {
+      double R[9], s[9], v[3], vec[9];
+      rot_matrix(0.3 * rot, 0.7 * rot + 0.1, -0.4 * rot, R);
+      make_tensor(cases[t], R, s);
+      GR_OK(c, granula_principal_values(c, s, v, vec));
+      double scale = fabs(cases[t][0]) + fabs(cases[t][1]) + fabs(cases[t][2]);
+      double sorted[3] = {cases[t][0], cases[t][1], cases[t][2]};
+      qsort(sorted, 3, sizeof(double), cmp_d);
+      for (int k = 0; k < 3; k++) {
+        double e = fabs(v[k] - sorted[2 - k]) / scale;
+        if (t < 2 && e > worst_val) worst_val = e;
+        if (t >= 2 && e > worst_rep) worst_rep = e;
+        /* A v = l v for every returned vector, and unit length */
+        double res = 0, nrm = 0;
+        for (int i = 0; i < 3; i++) {
+          double av = 0;
+          for (int j = 0; j < 3; j++) av += s[3 * i + j] * vec[3 * k + j];
+          res += (av - v[k] * vec[3 * k + i]) * (av - v[k] * vec[3 * k + i]);
+          nrm += vec[3 * k + i] * vec[3 * k + i];
+        }
+        ck_assert_msg(fabs(nrm - 1) < 1e-12, "case %d rot %d vec %d: norm %g", t, rot, k, nrm);
+        if (sqrt(res) / scale > worst_vec) worst_vec = sqrt(res) / scale;
+      }
+      /* orthogonal set */
+      for (int k = 0; k < 3; k++)
+        for (int m = k + 1; m < 3; m++) {
+          double d = vec[3 * k] * vec[3 * m] + vec[3 * k + 1] * vec[3 * m + 1] + vec[3 * k + 2] * vec[3 * m + 2];
+          ck_assert_msg(fabs(d) < 1e-6, "case %d: vectors %d %d not orthogonal (%g)", t, k, m, d);
+        }
+    }
+  /* closed form: distinct values to 1e-12 of the tensor's scale.  For a
+   * repeated pair acos() is evaluated next to +-1, where its argument's
+   * rounding (1e-16) becomes sqrt(1e-16) = 1e-8 in the angle: values to
+   * 1e-7 then, and residuals |A v - l v| to 1e-7 of the scale. */
+  ck_assert_msg(worst_val < 1e-12, "value error %g", worst_val);
+  ck_assert_msg(worst_rep < 1e-7, "repeated-value error %g", worst_rep);
+  ck_assert_msg(worst_vec < 1e-7, "vector residual %g", worst_vec);
+  /* asymmetric input: the symmetric part is used */
+  double s[9] = {1, 2, 0, 0, 1, 0, 0, 0, 5}, v[3];
+  GR_OK(c, granula_principal_values(NULL, s, v, NULL));
+  ck_assert(fabs(v[0] - 5) < 1e-12 && fabs(v[1] - 2) < 1e-12 && fabs(v[2]) < 1e-12);
+  s[0] = NAN;
+  ck_assert_int_eq(granula_principal_values(c, s, v, NULL), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
+/* ------------------------------------------------------------ porosity */
+
+/* Lattice spheres (simple cubic: touching spheres, radius a/2; FCC:
+ * touching along face diagonals) in a box of whole unit cells at any
+ * offset have the porosity of the lattice exactly: 1 - pi/6 (SC) and
+ * 1 - pi/(3 sqrt 2) (FCC).  The estimate must bracket it within its own
+ * bound, and the bound must be small when the box is much larger than a
+ * particle. */
+static void lattice_case(granula_ctx *c, int fcc, const double off[3], int cells, double *err, double *bound) {
+  double a = 1e-3, r = fcc ? a / (2 * sqrt(2.0)) : a / 2;
+  const double basis_sc[1][3] = {{0, 0, 0}};
+  const double basis_fcc[4][3] = {{0, 0, 0}, {0.5, 0.5, 0}, {0.5, 0, 0.5}, {0, 0.5, 0.5}};
+  int nb = fcc ? 4 : 1;
+  int span = cells + 4;
+  size_t n = (size_t)nb * span * span * span;
+  double *x = malloc(3 * n * sizeof *x), *rad = malloc(n * sizeof *rad);
+  size_t m = 0;
+  for (int i = -2; i <= cells + 1; i++)
+    for (int j = -2; j <= cells + 1; j++)
+      for (int k = -2; k <= cells + 1; k++)
+        for (int b = 0; b < nb; b++) {
+          const double *bb = fcc ? basis_fcc[b] : basis_sc[b];
+          x[3 * m] = (i + bb[0]) * a;
+          x[3 * m + 1] = (j + bb[1]) * a;
+          x[3 * m + 2] = (k + bb[2]) * a;
+          rad[m++] = r;
+        }
+  double lo[3], hi[3];
+  for (int q = 0; q < 3; q++) lo[q] = off[q] * a, hi[q] = lo[q] + cells * a;
+  double n_est, eb;
+  GR_OK(c, granula_porosity_spheres(c, m, x, rad, lo, hi, &n_est, &eb));
+  double exact = fcc ? 1 - PI / (3 * sqrt(2.0)) : 1 - PI / 6;
+  *err = n_est - exact;
+  *bound = eb;
+  free(x);
+  free(rad);
+}
+
+START_TEST(porosity_lattices) {
+  granula_ctx *c = gr_ctx();
+  double err, bound;
+  /* faces through no sphere: exact, bound 0 */
+  const double o0[3] = {0.5, 0.5, 0.5};
+  lattice_case(c, 0, o0, 6, &err, &bound);
+  ck_assert_msg(fabs(err) < 1e-12 && bound == 0, "SC cell-aligned err %g bound %g", err, bound);
+  /* x faces through sphere centres: exact caps (half spheres), no edge */
+  const double o1[3] = {0.0, 0.5, 0.5};
+  lattice_case(c, 0, o1, 6, &err, &bound);
+  ck_assert_msg(fabs(err) < 1e-12 && bound == 0, "SC half-cut err %g bound %g", err, bound);
+  /* generic offsets: edges cut; true value within [est - bound, est] */
+  const double offs[3][3] = {{0.13, 0.41, 0.77}, {0.0, 0.0, 0.0}, {0.25, 0.6, 0.05}};
+  for (int fcc = 0; fcc < 2; fcc++)
+    for (int t = 0; t < 3; t++) {
+      lattice_case(c, fcc, offs[t], 8, &err, &bound);
+      ck_assert_msg(err >= -1e-12 && err <= bound + 1e-12, "lattice %d off %d: err %g bound %g", fcc, t, err, bound);
+      double err16, bound16;
+      lattice_case(c, fcc, offs[t], 16, &err16, &bound16);
+      ck_assert_msg(err16 >= -1e-12 && err16 <= bound16 + 1e-12, "16 cells: err %g bound %g", err16, bound16);
+      /* the edge terms scale as (d / L)^2: doubling L divides them by 4
+       * (to 10%), and at L = 8 d (SC) / 5.7 d (FCC) they stay below 0.06 */
+      fprintf(stderr, "porosity lattice %s off %d: L=8a err %.3g bound %.3g; L=16a err %.3g bound %.3g\n",
+              fcc ? "FCC" : "SC", t, err, bound, err16, bound16);
+      ck_assert_msg(bound < 0.06, "bound %g", bound);
+      ck_assert(bound16 < 0.3 * bound + 1e-15);
+    }
+  /* a sphere thicker than the box is refused */
+  double x[3] = {0, 0, 0}, r = 1.0, lo[3] = {-0.5, -5, -5}, hi[3] = {0.5, 5, 5}, n;
+  ck_assert_int_eq(granula_porosity_spheres(c, 1, x, &r, lo, hi, &n, NULL), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
+/* -------------------------------------- front, origin, profile, energies */
+
+START_TEST(front_hand_made) {
+  granula_ctx *c = gr_ctx();
+  double pos[300] = {0}, m[100], h0[100], hbar[100];
+  for (int i = 0; i < 100; i++) {
+    pos[3 * ((i * 37) % 100)] = i * 1e-3; /* shuffled order */
+    m[i] = 1.0;
+    h0[(i * 37) % 100] = i * 1e-3; /* initial height = final x, for the check */
+  }
+  double xf;
+  GR_OK(c, granula_front_position(c, 100, pos, m, 0, 0.01, &xf));
+  ck_assert(fabs(xf - 99e-3) < 1e-15); /* nothing ahead of the last: 0 < 1% */
+  GR_OK(c, granula_front_position(c, 100, pos, m, 0, 0.05, &xf));
+  ck_assert(fabs(xf - 95e-3) < 1e-15); /* 4% strictly ahead, 5% with it */
+  /* one heavy straggler far ahead holding 2% of the mass: the 1% front
+   * is at the straggler, the 3% front is back in the bulk */
+  pos[0] = 1.0;
+  m[0] = 100.0 * 0.02 / 0.98;
+  GR_OK(c, granula_front_position(c, 100, pos, m, 0, 0.01, &xf));
+  ck_assert(xf == 1.0);
+  GR_OK(c, granula_front_position(c, 100, pos, m, 0, 0.03, &xf));
+  ck_assert(fabs(xf - 99e-3) < 1e-15);
+  /* origins of the grains ahead of the 5% front (equal masses again) */
+  pos[0] = 0;
+  m[0] = 1;
+  size_t cnt;
+  GR_OK(c, granula_front_origin(c, 100, pos, m, h0, 0, 0.05, 0.0, 0.1, hbar, &cnt));
+  ck_assert_uint_eq(cnt, 4);
+  double sum = 0;
+  for (size_t k = 0; k < cnt; k++) sum += hbar[k];
+  ck_assert(fabs(sum - (96 + 97 + 98 + 99) * 1e-2) < 1e-12);
+  ck_assert_int_eq(granula_front_position(c, 100, pos, m, 3, 0.01, &xf), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_front_position(c, 100, pos, m, 0, 1.0, &xf), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
+START_TEST(profile_hand_made) {
+  granula_ctx *c = gr_ctx();
+  /* a triangle of contact points z = 0.1 - x on x in [0, 0.1), one wall
+   * contact higher up (ignored) and one point outside the range */
+  int64_t ids[2 * 102];
+  double data[102 * GRANULA_CONTACT_DATA] = {0};
+  for (int i = 0; i < 100; i++) {
+    ids[2 * i] = i, ids[2 * i + 1] = i + 1;
+    data[i * GRANULA_CONTACT_DATA + 0] = (i + 0.5) * 1e-3;
+    data[i * GRANULA_CONTACT_DATA + 2] = 0.1 - (i + 0.5) * 1e-3;
+  }
+  ids[200] = 3, ids[201] = -1;
+  data[100 * GRANULA_CONTACT_DATA + 0] = 0.05;
+  data[100 * GRANULA_CONTACT_DATA + 2] = 5.0;
+  ids[202] = 4, ids[203] = 9;
+  data[101 * GRANULA_CONTACT_DATA + 0] = 0.5;
+  data[101 * GRANULA_CONTACT_DATA + 2] = 7.0;
+  double h[12];
+  GR_OK(c, granula_profile_from_contacts(c, 102, ids, data, 0, 2, 0.0, 0.12, 12, h));
+  for (int b = 0; b < 10; b++) ck_assert_msg(fabs(h[b] - (0.1 - (b * 10 + 0.5) * 1e-3)) < 1e-15, "bin %d: %g", b, h[b]);
+  ck_assert(isnan(h[10]) && isnan(h[11]));
+  ck_assert_int_eq(granula_profile_from_contacts(c, 102, ids, data, 2, 2, 0, 1, 2, h), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
+START_TEST(energies_hand_made) {
+  granula_ctx *c = gr_ctx();
+  double pos[6] = {0, 0, 0.1, 1, 2, 0.3}, vel[6] = {1, 0, 0, 0, 3, 4}, om[6] = {0, 10, 0, 0, 0, 0};
+  double m[2] = {2, 1}, r[2] = {0.01, 0.02}, g[3] = {0, 0, -9.81}, ref[3] = {0, 0, 0.1}, e[GRANULA_ENERGY_COUNT];
+  GR_OK(c, granula_energies(c, 2, pos, vel, om, m, r, g, ref, 0.4, e));
+  ck_assert(gr_reldiff(e[GRANULA_ENERGY_E0], 0.5 * 3 * 9.81 * 0.4) < 1e-14);
+  ck_assert(gr_reldiff(e[GRANULA_ENERGY_EP], 1 * 9.81 * 0.2) < 1e-14);
+  ck_assert(gr_reldiff(e[GRANULA_ENERGY_EK_TRANS], 0.5 * 2 * 1 + 0.5 * 1 * 25) < 1e-14);
+  ck_assert(gr_reldiff(e[GRANULA_ENERGY_EK_ROT], 0.5 * 0.4 * 2 * 1e-4 * 100) < 1e-14);
+  ck_assert(gr_reldiff(e[GRANULA_ENERGY_DISS], e[0] - e[1] - e[2] - e[3]) < 1e-14);
+  /* gravity along x: heights are -x */
+  double gx[3] = {-2, 0, 0}, ref0[3] = {0, 0, 0};
+  GR_OK(c, granula_energies(c, 2, pos, vel, NULL, m, r, gx, ref0, 0.0, e));
+  ck_assert(gr_reldiff(e[GRANULA_ENERGY_EP], 1 * 2 * 1.0) < 1e-14);
+  ck_assert(e[GRANULA_ENERGY_EK_ROT] == 0);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
+START_TEST(section_flux_hand_made) {
+  granula_ctx *c = gr_ctx();
+  /* three particles: two cross x = 0.05 forwards (at heights 0.005 and
+   * 0.015), one crosses back; one stays behind. */
+  double xb[4] = {0.04, 0.049, 0.06, 0.0};
+  double pos[12] = {0.051, 0, 0.005, 0.05, 0, 0.015, 0.049, 0, 0.005, 0.01, 0, 0.0};
+  double vel[12] = {2, 0, -1, 1, 0, 0, -1, 0, 0, 5, 0, 0};
+  double m[4] = {1e-3, 2e-3, 1e-3, 1e-3}, rad[4] = {1e-3, 1e-3, 1e-3, 1e-3};
+  double out[3 * GRANULA_FLUX_COUNT];
+  const double M = 0.5, H = 0.1, g = 9.81, dt = 1e-3;
+  GR_OK(c, granula_section_flux(c, 4, xb, pos, vel, NULL, m, rad, 0, 0.05, 2, 0.0, 0.02, 2, dt, M, H, g, out));
+  double dE = 0.5 * 1e-3 * 5 + 0.5 * 2e-3 * 1 - 0.5 * 1e-3 * 1;
+  double dpx = 1e-3 * 2 + 2e-3 * 1 - 1e-3 * (-1), dpz = -1e-3, dm = 1e-3 + 2e-3 - 1e-3;
+  ck_assert(gr_reldiff(out[GRANULA_FLUX_P], dE / dt * 2 / (M * sqrt(g * g * g * H))) < 1e-13);
+  ck_assert(gr_reldiff(out[GRANULA_FLUX_FX], dpx / dt / (M * g)) < 1e-13);
+  ck_assert(gr_reldiff(out[GRANULA_FLUX_FZ], dpz / dt / (M * g)) < 1e-13);
+  ck_assert(out[GRANULA_FLUX_FY] == 0);
+  ck_assert(gr_reldiff(out[GRANULA_FLUX_MASS], dm / M / (dt / sqrt(H / g))) < 1e-13);
+  /* layers: bottom layer holds particles 0 and 2, top layer particle 1 */
+  double dm0 = 0, dm1 = 2e-3;
+  ck_assert(fabs(out[GRANULA_FLUX_COUNT + GRANULA_FLUX_MASS] - dm0) < 1e-15);
+  ck_assert(gr_reldiff(out[2 * GRANULA_FLUX_COUNT + GRANULA_FLUX_MASS], dm1 / M / (dt / sqrt(H / g))) < 1e-13);
+  ck_assert_int_eq(granula_section_flux(c, 4, xb, pos, vel, NULL, m, rad, 0, 0.05, 0, 0.0, 0.02, 2, dt, M, H, g, out),
+                   GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
+Suite *granula_suite_scene(void) {
+  Suite *s = suite_create("scene");
+  TCase *t = tcase_create("arrays");
+  tcase_set_timeout(t, 60);
+  tcase_add_test(t, psd_uniform_ks_and_seed);
+  tcase_add_test(t, psd_mass_curve_reproduced);
+  tcase_add_test(t, psd_errors);
+  tcase_add_test(t, pack_no_overlap_reproducible);
+  tcase_add_test(t, pack_and_psd_fault_injection);
+  tcase_add_test(t, stress_cubic_lattice);
+  tcase_add_test(t, stress_column_on_wall);
+  tcase_add_test(t, principal_values_known);
+  tcase_add_test(t, porosity_lattices);
+  tcase_add_test(t, front_hand_made);
+  tcase_add_test(t, profile_hand_made);
+  tcase_add_test(t, energies_hand_made);
+  tcase_add_test(t, section_flux_hand_made);
+  suite_add_tcase(s, t);
+  return s;
+}
