@@ -502,8 +502,11 @@ GRANULA_API int granula_triaxial_destroy(granula_triaxial *tx);
  * velocity v = G (sigma - sigma_target), with the gain of Itasca PFC's
  * servo, G = alpha A / (kn N_c interval dt), N_c the wall's contact count
  * (at least 1), A its area, 0 < alpha <= 1 the fraction of the stress error
- * removed per update (default 0.5), and |v| capped at vmax (m/s; default
- * 0 = no cap).  Defaults: interval 10, alpha 0.5, vmax 0. */
+ * removed per update (default 0.5), plus an integral term (0.1 G times the
+ * error, accumulated per update; it removes the lag of a purely
+ * proportional servo behind a sample that keeps dilating), and |v| capped
+ * at vmax (m/s; 0 = 1% of the smallest diameter per update).  Defaults:
+ * interval 2, alpha 0.5, vmax 0. */
 GRANULA_API int granula_triaxial_set_servo(granula_triaxial *tx, double alpha, int64_t interval, double vmax);
 /* Isotropic compression: servo all six walls toward the pressure p0 (Pa,
  * > 0), in chunks of `interval` steps, until every wall stress is within
