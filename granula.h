@@ -465,9 +465,10 @@ GRANULA_API int granula_scene_add_floor(granula_particles *ps, granula_psd *psd,
                                         int64_t *first_id, int64_t *count);
 
 /* Gravity deposition: step ps in chunks of check_every (>= 1) steps until
- * the total kinetic energy (translational + rotational) of the free
- * particles falls below ke_threshold (J) or t_max (s) of simulated time
- * has passed.  *settled (may be NULL) is 1 if the threshold was reached, 0
+ * the translational kinetic energy of the particles falls below
+ * ke_threshold (J) while no longer growing, or t_max (s) of simulated time
+ * has passed (rotation is left out: a grain spinning in place about its
+ * contact normal meets no resistance in these contact laws).  *settled (may be NULL) is 1 if the threshold was reached, 0
  * if t_max ran out (both return GRANULA_OK; the state has advanced).  If
  * box_lo and box_hi are not NULL, the porosity of that box (as
  * granula_measure_porosity) is written to *porosity.  A stepping error is

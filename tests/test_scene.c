@@ -600,6 +600,283 @@ START_TEST(section_flux_hand_made) {
 }
 END_TEST
 
+
+/* ============================================ with the DEM engine */
+
+static granula_particles *mk_ps(granula_ctx *c, int *mat) {
+  granula_particles *ps;
+  GR_OK(c, granula_particles_create(c, &ps));
+  GR_OK(c, granula_particles_add_material(ps, mat));
+  return ps;
+}
+
+/* Rough floor: a hexagonal layer resting on z = 0, fixed, no overlaps
+ * (also across the periodic y faces); a deposit on it settles, and at rest
+ * the floor and its wall carry the deposit's weight (to 1%: the residual
+ * kinetic energy threshold allows accelerations of 1e-3 g). */
+START_TEST(floor_and_deposit) {
+  granula_ctx *c = gr_ctx();
+  int mat;
+  granula_particles *ps = mk_ps(c, &mat);
+  const double Lx = 0.03, Ly = 0.012;
+  const double blo[3] = {-0.005, 0, -0.005}, bhi[3] = {Lx + 0.005, Ly, 0.1};
+  const int per[3] = {0, 1, 0};
+  GR_OK(c, granula_particles_set_box(ps, blo, bhi, per));
+  granula_psd *psd;
+  GR_OK(c, granula_psd_create_uniform(c, 1.8e-3, 3.6e-3, 3, &psd));
+  const double flo[2] = {0, 0}, fhi[2] = {Lx, Ly};
+  const int fper[2] = {0, 1};
+  int64_t first, nf;
+  GR_OK(c, granula_scene_add_floor(ps, psd, flo, fhi, fper, 0.0, mat, &first, &nf));
+  ck_assert_int_eq(first, 0);
+  /* 7 columns of spacing 3.6 mm fit in 30 mm; 2 rows tile the periodic 12 mm */
+  ck_assert_int_eq(nf, 14);
+  double *x = malloc(3 * nf * sizeof *x), *r = malloc(nf * sizeof *r), *fx = malloc(nf * sizeof *fx);
+  GR_OK(c, granula_particles_get(ps, GRANULA_P_POSITION, 0, nf, x));
+  GR_OK(c, granula_particles_get(ps, GRANULA_P_RADIUS, 0, nf, r));
+  GR_OK(c, granula_particles_get(ps, GRANULA_P_FIXED, 0, nf, fx));
+  double len[3] = {Lx, Ly, 1};
+  const int pper[3] = {0, 1, 0};
+  ck_assert(min_gap((size_t)nf, x, r, len, pper) >= 0);
+  for (int64_t i = 0; i < nf; i++) {
+    ck_assert(fx[i] == 1.0);
+    ck_assert(fabs(x[3 * i + 2] - r[i]) < 1e-15);
+    ck_assert(x[3 * i] - r[i] >= 0 && x[3 * i] + r[i] <= Lx);
+  }
+  int wall;
+  const double o[3] = {0, 0, 0}, up[3] = {0, 0, 1};
+  GR_OK(c, granula_particles_add_wall(ps, o, up, mat, &wall));
+  int side;
+  const double xr[3] = {Lx, 0, 0}, nl[3] = {1, 0, 0}, nr[3] = {-1, 0, 0};
+  GR_OK(c, granula_particles_add_wall(ps, o, nl, mat, &side));
+  GR_OK(c, granula_particles_add_wall(ps, xr, nr, mat, &side));
+  /* 150 grains dropped from a loose cloud, damped to settle fast */
+  GR_OK(c, granula_particles_set_material(ps, mat, GRANULA_MAT_DAMPING_NORMAL, 0.5));
+  GR_OK(c, granula_particles_set_material(ps, mat, GRANULA_MAT_DAMPING_TANGENTIAL, 0.5));
+  const size_t n = 150;
+  double *px = malloc(3 * n * sizeof *px), *pr = malloc(n * sizeof *pr);
+  int *pm = malloc(n * sizeof *pm);
+  size_t placed;
+  const double clo[3] = {0, 0, 0.004}, chi[3] = {Lx, Ly, 0.04};
+  GR_OK(c, granula_pack_random(psd, 9, clo, chi, per, n, 100, 0.0, px, pr, &placed, NULL));
+  for (size_t i = 0; i < placed; i++) pm[i] = mat;
+  GR_OK(c, granula_particles_add(ps, placed, px, NULL, pr, pm, NULL));
+  const double g[3] = {0, 0, -981};
+  GR_OK(c, granula_particles_set_gravity(ps, g));
+  GR_OK(c, granula_particles_set_timestep(ps, 1e-7));
+  double W = 0;
+  for (size_t i = 0; i < placed; i++) W += 2650 * 4.0 / 3.0 * PI * pr[i] * pr[i] * pr[i] * 981;
+  /* at rest: kinetic energy below 1e-5 of W times a grain size */
+  int settled;
+  double por;
+  const double mlo[3] = {0.004, 0, 0.004}, mhi[3] = {Lx - 0.004, Ly, 0.008};
+  GR_OK(c, granula_scene_deposit(ps, 1e-5 * W * 2.7e-3, 0.1, 2000, mlo, mhi, &por, &settled));
+  ck_assert_msg(settled, "deposit did not settle");
+  double lost;
+  GR_OK(c, granula_particles_measure(ps, GRANULA_M_LOST, &lost));
+  ck_assert(lost == 0);
+  ck_assert_msg(por > 0.3 && por < 0.6, "porosity %g", por);
+  /* weight carried by the floor grains and the wall (the side walls are
+   * vertical: friction on them could carry some; it is included) */
+  double fw[3], Ffloor = 0;
+  GR_OK(c, granula_particles_wall_force(ps, wall, fw));
+  double *ff = malloc(3 * nf * sizeof *ff);
+  GR_OK(c, granula_particles_get(ps, GRANULA_P_FORCE, 0, nf, ff));
+  for (int64_t i = 0; i < nf; i++) Ffloor += ff[3 * i + 2];
+  double m_floor = 0;
+  for (int64_t i = 0; i < nf; i++) m_floor += 2650 * 4.0 / 3.0 * PI * r[i] * r[i] * r[i];
+  /* the floor grains' force excludes their own (ignored) weight only if the
+   * engine skips gravity on fixed grains; accept either */
+  double fs1[3], fs2[3];
+  GR_OK(c, granula_particles_wall_force(ps, side - 1, fs1));
+  GR_OK(c, granula_particles_wall_force(ps, side, fs2));
+  double carried = -(Ffloor + fw[2] + fs1[2] + fs2[2]);
+  double e1 = gr_reldiff(carried, W), e2 = gr_reldiff(carried - m_floor * 981, W);
+  fprintf(stderr, "deposit: %zu grains, porosity %.3f, weight carried %.4g N vs %.4g N (rel err %.2g)\n", placed, por,
+          carried, W, fmin(e1, e2));
+  ck_assert_msg(fmin(e1, e2) < 0.01, "floor carries %g N, weight %g N", carried, W);
+  free(x), free(r), free(fx), free(px), free(pr), free(pm), free(ff);
+  granula_psd_destroy(psd);
+  granula_particles_destroy(ps);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
+/* Coordination of a simple cubic lattice, every neighbour pair overlapping
+ * by 1e-6 d: 6 for the interior particles, and the counts by
+ * GRANULA_P_COORDINATION agree. */
+START_TEST(coordination_lattice) {
+  granula_ctx *c = gr_ctx();
+  int mat;
+  granula_particles *ps = mk_ps(c, &mat);
+  const int k = 6;
+  const double d = 2e-3, a = d * (1 - 1e-6);
+  double x[3 * 216], r[216];
+  int m[216];
+  int n = 0;
+  for (int i = 0; i < k; i++)
+    for (int j = 0; j < k; j++)
+      for (int l = 0; l < k; l++) {
+        x[3 * n] = i * a, x[3 * n + 1] = j * a, x[3 * n + 2] = l * a;
+        r[n] = d / 2, m[n] = mat, n++;
+      }
+  GR_OK(c, granula_particles_add(ps, (size_t)n, x, NULL, r, m, NULL));
+  GR_OK(c, granula_particles_set_timestep(ps, 1e-8));
+  GR_OK(c, granula_particles_step(ps, 1));
+  double cn;
+  int64_t np;
+  const double lo[3] = {0.5 * a, 0.5 * a, 0.5 * a}, hi[3] = {(k - 1.5) * a, (k - 1.5) * a, (k - 1.5) * a};
+  GR_OK(c, granula_measure_coordination(ps, lo, hi, 0, &cn, &np));
+  ck_assert_int_eq(np, (k - 2) * (k - 2) * (k - 2));
+  ck_assert_msg(cn == 6.0, "interior coordination %g", cn);
+  /* whole lattice: 3 k^2 (k - 1) contacts, each counted twice */
+  const double lo2[3] = {-1, -1, -1}, hi2[3] = {1, 1, 1};
+  GR_OK(c, granula_measure_coordination(ps, lo2, hi2, 1, &cn, &np));
+  ck_assert(fabs(cn - 6.0 * k * k * (k - 1) / (k * k * k)) < 1e-12);
+  granula_particles_destroy(ps);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
+/* Free flight: particles on a line at x_i = i dx all moving at +u cross
+ * x = xs in time T exactly when xs - u T <= x_i < xs; the tracker's
+ * normalised fluxes then follow from the count (Eqs. 5.14, 5.16). */
+START_TEST(section_tracker_free_flight) {
+  granula_ctx *c = gr_ctx();
+  int mat;
+  granula_particles *ps = mk_ps(c, &mat);
+  const int n = 40;
+  const double dx = 0.01, u = 2.0, rad = 1e-3;
+  double x[3 * 40], v[3 * 40], r[40];
+  int m[40];
+  for (int i = 0; i < n; i++) {
+    x[3 * i] = i * dx + 0.003, x[3 * i + 1] = 0, x[3 * i + 2] = (i % 2) ? 0.015 : 0.005;
+    v[3 * i] = u, v[3 * i + 1] = 0, v[3 * i + 2] = 0;
+    r[i] = rad, m[i] = mat;
+  }
+  GR_OK(c, granula_particles_add(ps, n, x, v, r, m, NULL));
+  GR_OK(c, granula_particles_set_timestep(ps, 5e-7));
+  const double M = 1.0, H = 0.1, g = 9.81, xs = 0.2;
+  granula_section *sec;
+  GR_OK(c, granula_section_create(ps, 0, xs, 2, 0.0, 0.02, 2, M, H, g, &sec));
+  GR_OK(c, granula_particles_step(ps, 50000)); /* T = 0.025 s: 0.05 m, 5 particles */
+  double out[3 * GRANULA_FLUX_COUNT], T;
+  GR_OK(c, granula_particles_measure(ps, GRANULA_M_TIME, &T));
+  GR_OK(c, granula_section_sample(sec, out));
+  int cross = 0, cross_hi = 0;
+  for (int i = 0; i < n; i++) {
+    double x0 = i * dx + 0.003;
+    if (x0 < xs && x0 + u * T >= xs) cross++, cross_hi += i % 2;
+  }
+  ck_assert_int_eq(cross, 5);
+  double mp = 2650 * 4.0 / 3.0 * PI * rad * rad * rad;
+  double Pexp = cross * 0.5 * mp * u * u / T * 2 / (M * sqrt(g * g * g * H));
+  double Fexp = cross * mp * u / T / (M * g);
+  ck_assert_msg(gr_reldiff(out[GRANULA_FLUX_P], Pexp) < 1e-9, "P %g vs %g", out[GRANULA_FLUX_P], Pexp);
+  ck_assert(gr_reldiff(out[GRANULA_FLUX_FX], Fexp) < 1e-9);
+  ck_assert(gr_reldiff(out[2 * GRANULA_FLUX_COUNT + GRANULA_FLUX_FX], Fexp * cross_hi / cross) < 1e-9);
+  /* nothing crosses in an interval with the particles stopped */
+  GR_OK(c, granula_particles_set(ps, GRANULA_P_VELOCITY, 0, n, (double[120]){0}));
+  GR_OK(c, granula_particles_step(ps, 10));
+  GR_OK(c, granula_section_sample(sec, out));
+  ck_assert(out[GRANULA_FLUX_P] == 0 && out[GRANULA_FLUX_MASS] == 0);
+  ck_assert_int_eq(granula_section_sample(sec, out), GRANULA_E_STATE);
+  /* energies and front through the handle agree with the array forms */
+  double e[GRANULA_ENERGY_COUNT], gv[3] = {0, 0, -9.81}, ref[3] = {0, 0, 0}, xf;
+  GR_OK(c, granula_measure_energies(ps, gv, ref, 0.1, e));
+  ck_assert(gr_reldiff(e[GRANULA_ENERGY_E0], 0.5 * n * mp * 9.81 * 0.1) < 1e-12);
+  ck_assert(e[GRANULA_ENERGY_EK_TRANS] == 0);
+  GR_OK(c, granula_measure_front(ps, 0, 0.01, &xf));
+  ck_assert(fabs(xf - ((n - 1) * dx + 0.003 + u * 0.025)) < 1e-6);
+  granula_section_destroy(sec);
+  granula_particles_destroy(ps);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
+/* Short drained triaxial run (about 300 particles, mass-scaled): after
+ * isotropic compression the Love-Weber stress of the whole sample agrees
+ * with the wall stresses (the wall contacts are the sample's boundary
+ * tractions; 3% allows the residual dynamics of an undamped sample), and
+ * during shear the servo holds the mean lateral stress within 10% of the
+ * target at every sample and within 3% on average (the noise of a
+ * 300-grain sample at inertial number 5e-3 is about 5%). */
+START_TEST(triaxial_servo_short) {
+  granula_ctx *c = gr_ctx();
+  int sand, wm;
+  granula_particles *ps = mk_ps(c, &sand);
+  GR_OK(c, granula_particles_set_material(ps, sand, GRANULA_MAT_DENSITY, 2.65e12));
+  GR_OK(c, granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_NORMAL, 0.3));
+  GR_OK(c, granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_TANGENTIAL, 0.3));
+  GR_OK(c, granula_particles_add_material(ps, &wm));
+  GR_OK(c, granula_particles_set_material(ps, wm, GRANULA_MAT_FRICTION, 0.0));
+  granula_psd *psd;
+  GR_OK(c, granula_psd_create_table(c, 5, SIEVE_D, SIEVE_P, GRANULA_PSD_BY_MASS, 4, &psd));
+  const size_t N = 300;
+  double vm;
+  GR_OK(c, granula_psd_mean_volume(psd, &vm));
+  double L = cbrt(N * vm / 0.32);
+  const double lo[3] = {0, 0, 0}, hi[3] = {L, L, L};
+  double *x = malloc(3 * N * sizeof *x), *r = malloc(N * sizeof *r);
+  int *m = malloc(N * sizeof *m);
+  size_t placed;
+  GR_OK(c, granula_pack_random(psd, 4, lo, hi, NULL, N, 200, 0.0, x, r, &placed, NULL));
+  for (size_t i = 0; i < placed; i++) m[i] = sand;
+  GR_OK(c, granula_particles_add(ps, placed, x, NULL, r, m, NULL));
+  double dtc;
+  GR_OK(c, granula_particles_critical_timestep(ps, &dtc));
+  GR_OK(c, granula_particles_set_timestep(ps, 0.2 * dtc));
+  granula_triaxial *tx;
+  GR_OK(c, granula_triaxial_create(ps, lo, hi, wm, 3e7, &tx));
+  const double p0 = 5e4;
+  int ok;
+  GR_OK(c, granula_triaxial_compress(tx, p0, 0.03, 1e-7 * p0 * L * L * L, 150000, &ok));
+  double s[GRANULA_TX_STATE];
+  GR_OK(c, granula_triaxial_state(tx, s));
+  for (int k = 0; k < 3; k++) ck_assert_msg(fabs(s[k] - p0) < 0.05 * p0, "wall stress %d: %g", k, s[k]);
+  /* Love-Weber over a box holding the whole sample vs the walls */
+  const double big_lo[3] = {-L, -L, -L}, big_hi[3] = {2 * L, 2 * L, 2 * L};
+  double sig[9];
+  GR_OK(c, granula_measure_stress(ps, big_lo, big_hi, sig));
+  double Vbig = 27 * L * L * L, V = s[GRANULA_TX_VOLUME];
+  for (int k = 0; k < 3; k++) {
+    double lw = sig[4 * k] * Vbig / V; /* the same sum over the sample's own volume */
+    fprintf(stderr, "triaxial: wall stress %d = %.4g Pa, Love-Weber %.4g Pa\n", k, s[k], lw);
+    ck_assert_msg(gr_reldiff(lw, s[k]) < 0.03, "axis %d: Love-Weber %g vs wall %g", k, lw, s[k]);
+  }
+  GR_OK(c, granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_NORMAL, 0.0));
+  GR_OK(c, granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_TANGENTIAL, 0.0));
+  double rate = 5e-3 / (2.5e-3 * sqrt(2.65e12 / p0));
+  GR_OK(c, granula_triaxial_set_servo(tx, 0.5, 2, 0));
+  GR_OK(c, granula_triaxial_start_shear(tx, rate, p0));
+  int64_t chunk = (int64_t)(0.001 / rate / (0.2 * dtc));
+  double worst = 0, mean = 0;
+  int ns = 0;
+  for (int k = 0; k < 20; k++) {
+    GR_OK(c, granula_triaxial_step(tx, chunk));
+    GR_OK(c, granula_triaxial_state(tx, s));
+    if (k < 5) continue; /* the servo's start-up (first 0.5% strain) */
+    double lat = 0.5 * (s[GRANULA_TX_SXX] + s[GRANULA_TX_SYY]);
+    double e = fabs(lat - p0) / p0;
+    if (e > worst) worst = e;
+    mean += lat;
+    ns++;
+  }
+  mean /= ns;
+  fprintf(stderr, "triaxial: eps_a %.4f, q %.4g Pa, lateral mean %.4g Pa (err %.2g), worst %.2g\n",
+          s[GRANULA_TX_EPS_AXIAL], s[GRANULA_TX_Q], mean, fabs(mean - p0) / p0, worst);
+  ck_assert(fabs(s[GRANULA_TX_EPS_AXIAL] - 0.02) < 0.002);
+  ck_assert(s[GRANULA_TX_Q] > 0.3 * p0);
+  ck_assert_msg(worst < 0.10, "lateral stress off by %g", worst);
+  ck_assert_msg(fabs(mean - p0) < 0.03 * p0, "mean lateral %g", mean);
+  granula_triaxial_destroy(tx);
+  granula_psd_destroy(psd);
+  granula_particles_destroy(ps);
+  free(x), free(r), free(m);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
 Suite *granula_suite_scene(void) {
   Suite *s = suite_create("scene");
   TCase *t = tcase_create("arrays");
@@ -618,5 +895,12 @@ Suite *granula_suite_scene(void) {
   tcase_add_test(t, energies_hand_made);
   tcase_add_test(t, section_flux_hand_made);
   suite_add_tcase(s, t);
+  TCase *e = tcase_create("engine");
+  tcase_set_timeout(e, 300);
+  tcase_add_test(e, floor_and_deposit);
+  tcase_add_test(e, coordination_lattice);
+  tcase_add_test(e, section_tracker_free_flight);
+  tcase_add_test(e, triaxial_servo_short);
+  suite_add_tcase(s, e);
   return s;
 }
