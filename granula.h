@@ -498,7 +498,9 @@ typedef struct granula_triaxial granula_triaxial;
 #define GRANULA_TX_POROSITY 8 /* 1 - sum V_p / V_box of the free particles (all inside) */
 #define GRANULA_TX_VOLUME 9   /* current box volume, m^3 */
 #define GRANULA_TX_LX 10      /* current box edge lengths, m (3 values) */
-#define GRANULA_TX_STATE 13
+#define GRANULA_TX_LO 13      /* current wall planes x-, y-, z- (3 values) */
+#define GRANULA_TX_HI 16      /* current wall planes x+, y+, z+ (3 values) */
+#define GRANULA_TX_STATE 19
 
 /* Create a triaxial cell: six plane walls of material wall_mat on the faces
  * of [lo, hi], normals inward, added to ps (which should hold the sample,

@@ -7,7 +7,10 @@
  * depends on g only through [eps] = rho g H (1 - n) D / K_n, here 6e-6,
  * inside the thesis's range; time scales as sqrt(H / g), so the run is
  * 10x shorter).
- * Usage: angle_of_repose [eta] [depth_m] [csv]   defaults 0.1 0.012 repose.csv */
+ * The column is filled with contact damping (30% of critical, a
+ * preparation device) which is switched off when the gate goes: the
+ * collapse is undamped, as in the thesis.
+ * Usage: angle_of_repose [eta] [depth_m] [csv]   defaults 0.1 0.01 repose.csv */
 #define _POSIX_C_SOURCE 200809L
 #include <granula.h>
 
@@ -31,7 +34,7 @@ static const double DEG = 180.0 / 3.14159265358979323846;
 
 int main(int argc, char **argv) {
   double eta = argc > 1 ? atof(argv[1]) : 0.1;
-  double Ly = argc > 2 ? atof(argv[2]) : 0.012;
+  double Ly = argc > 2 ? atof(argv[2]) : 0.01;
   const char *csvname = argc > 3 ? argv[3] : "repose.csv";
   const double W = 0.05, H = 0.05, Lx = 0.20, g = 981.0;
   struct timespec t0;
@@ -85,7 +88,11 @@ int main(int argc, char **argv) {
   for (size_t i = 0; i < placed; i++) M += 2650 * 4.0 / 3.0 * 3.14159265358979 * r[i] * r[i] * r[i];
   double ke_thr = 1e-6 * M * g * H; /* 1e-6 of the column's potential energy scale */
   int settled;
-  CHECK(granula_scene_deposit(ps, ke_thr, 0.08, 2000, NULL, NULL, NULL, &settled));
+  CHECK(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_NORMAL, 0.3));
+  CHECK(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_TANGENTIAL, 0.3));
+  CHECK(granula_scene_deposit(ps, ke_thr, 0.05, 2000, NULL, NULL, NULL, &settled));
+  CHECK(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_NORMAL, 0.0));
+  CHECK(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_TANGENTIAL, 0.0));
   double colz = 0;
   {
     double *xx = malloc(3 * (placed + (size_t)nfloor) * sizeof *xx);
@@ -99,7 +106,7 @@ int main(int argc, char **argv) {
          settled ? "settled" : "not settled");
   /* collapse: remove the gate, run to rest */
   CHECK(granula_particles_wall_remove(ps, gate));
-  CHECK(granula_scene_deposit(ps, ke_thr, 0.15, 5000, NULL, NULL, NULL, &settled));
+  CHECK(granula_scene_deposit(ps, ke_thr, 0.06, 5000, NULL, NULL, NULL, &settled));
   /* profile from contact points; the slope from a least-squares line over
    * the part of the profile between 20% and 80% of its height (above the
    * floor layer) */

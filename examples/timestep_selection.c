@@ -30,11 +30,11 @@ static int run(granula_ctx *ctx, double dt, double t_end, FILE *csv, double *dri
   CHECK(granula_particles_add_material(ps, &mat));
   CHECK(granula_particles_set_material(ps, mat, GRANULA_MAT_KN, 3e7));
   CHECK(granula_particles_set_material(ps, mat, GRANULA_MAT_FRICTION, 0.0));
-  /* the box: 1250 spheres at porosity about 0.7 */
-  const double L = 0.026, lo[3] = {0, 0, 0}, hi[3] = {L, L, L};
+  /* the box (the thesis gives no size): 20 x 20 x 50 mm, porosity 0.74 */
+  const double lo[3] = {0, 0, 0}, hi[3] = {0.02, 0.02, 0.05};
   for (int w = 0; w < 6; w++) {
-    double p[3] = {L / 2, L / 2, L / 2}, n[3] = {0, 0, 0};
-    p[w / 2] = (w & 1) ? L : 0;
+    double p[3] = {0.01, 0.01, 0.025}, n[3] = {0, 0, 0};
+    p[w / 2] = (w & 1) ? hi[w / 2] : 0;
     n[w / 2] = (w & 1) ? -1 : 1;
     int id;
     CHECK(granula_particles_add_wall(ps, p, n, mat, &id));

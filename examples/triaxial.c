@@ -86,20 +86,26 @@ int main(int argc, char **argv) {
    * compressed sample; the shear itself runs undamped as in the thesis */
   CHECK(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_NORMAL, 0.3));
   CHECK(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_TANGENTIAL, 0.3));
-  /* at rest: kinetic energy below 1e-8 p0 V */
-  double ke_thr = 1e-8 * p0 * L * L * L;
+  /* at rest: kinetic energy below 3e-5 p0 V (what is left is rattlers and
+   * the servo's own motion) */
+  double ke_thr = 3e-5 * p0 * L * L * L;
   int ok;
-  CHECK(granula_triaxial_compress(tx, p0, 0.01, ke_thr, 400000, &ok));
+  CHECK(granula_triaxial_compress(tx, p0, 0.02, ke_thr, 150000, &ok));
   if (dense) { /* thesis 4.3.1.1 (ii)-(iii) */
     CHECK(granula_particles_set_material(ps, sand, GRANULA_MAT_FRICTION, mu));
     CHECK(granula_particles_set_material(ps, sand, GRANULA_MAT_ROLLING_ETA, eta));
-    CHECK(granula_triaxial_compress(tx, p0, 0.01, ke_thr, 200000, &ok));
+    CHECK(granula_triaxial_compress(tx, p0, 0.02, ke_thr, 150000, &ok));
   }
   double s[GRANULA_TX_STATE];
   CHECK(granula_triaxial_state(tx, s));
-  printf("%s sample, %zu particles, p0 = %g kPa: porosity after compression %.3f (thesis: %s) %s\n",
-         dense ? "dense" : "loose", placed, p0 / 1e3, s[GRANULA_TX_POROSITY], dense ? "0.37" : "0.45",
-         ok ? "" : "(compression not converged)");
+  /* porosity of the interior, one largest diameter away from the walls
+   * (the layer next to a flat wall is looser than the bulk) */
+  double ilo[3], ihi[3], nint;
+  for (int k = 0; k < 3; k++) ilo[k] = s[GRANULA_TX_LO + k] + 3.6e-3, ihi[k] = s[GRANULA_TX_HI + k] - 3.6e-3;
+  CHECK(granula_measure_porosity(ps, ilo, ihi, &nint, NULL));
+  printf("%s sample, %zu particles, p0 = %g kPa: porosity after compression %.3f (interior %.3f; thesis: %s)%s\n",
+         dense ? "dense" : "loose", placed, p0 / 1e3, s[GRANULA_TX_POROSITY], nint, dense ? "0.37" : "0.45",
+         ok ? "" : " (compression not converged)");
 
   CHECK(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_NORMAL, 0.0));
   CHECK(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_TANGENTIAL, 0.0));

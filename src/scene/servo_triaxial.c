@@ -287,6 +287,10 @@ int granula_triaxial_state(const granula_triaxial *t, double *out) {
   out[GRANULA_TX_LX] = L[0];
   out[GRANULA_TX_LX + 1] = L[1];
   out[GRANULA_TX_LX + 2] = L[2];
+  for (int k = 0; k < 3; k++) {
+    out[GRANULA_TX_LO + k] = t->pos[2 * k];
+    out[GRANULA_TX_HI + k] = t->pos[2 * k + 1];
+  }
   return GRANULA_OK;
 }
 
