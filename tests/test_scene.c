@@ -877,6 +877,71 @@ START_TEST(triaxial_servo_short) {
 }
 END_TEST
 
+/* Every handle-reading helper under an allocator failing after k
+ * allocations: GRANULA_E_NOMEM or success, nothing leaked, the particle
+ * system still usable. */
+START_TEST(measure_fault_injection) {
+  gr_fail_alloc a = {-1, 0, 0};
+  granula_ctx *c = NULL;
+  ck_assert_int_eq(granula_ctx_create(gr_fail_alloc_fn, &a, &c), GRANULA_OK);
+  int mat;
+  granula_particles *ps = mk_ps(c, &mat);
+  double x[3 * 27], r[27];
+  int m[27];
+  for (int i = 0; i < 27; i++) {
+    x[3 * i] = (i % 3) * 2e-3 * (1 - 1e-6), x[3 * i + 1] = ((i / 3) % 3) * 2e-3 * (1 - 1e-6),
+              x[3 * i + 2] = (i / 9) * 2e-3 * (1 - 1e-6);
+    r[i] = 1e-3, m[i] = mat;
+  }
+  GR_OK(c, granula_particles_add(ps, 27, x, NULL, r, m, NULL));
+  GR_OK(c, granula_particles_set_timestep(ps, 1e-8));
+  GR_OK(c, granula_particles_step(ps, 1));
+  const double lo[3] = {-1e-2, -1e-2, -1e-2}, hi[3] = {1e-2, 1e-2, 1e-2};
+  for (int which = 0; which < 8; which++) {
+    int done = 0;
+    for (long k = 0; k < 40 && !done; k++) {
+      long live0 = a.live;
+      a.budget = a.count + k;
+      double sig[9], por, cn, xf, e[GRANULA_ENERGY_COUNT], h[4], g[3] = {0, 0, -9.81}, o[3] = {0, 0, 0};
+      int st;
+      granula_section *sec = NULL;
+      granula_triaxial *tx = NULL;
+      switch (which) {
+      case 0: st = granula_measure_stress(ps, lo, hi, sig); break;
+      case 1: st = granula_measure_porosity(ps, lo, hi, &por, NULL); break;
+      case 2: st = granula_measure_coordination(ps, lo, hi, 1, &cn, NULL); break;
+      case 3: st = granula_measure_front(ps, 0, 0.01, &xf); break;
+      case 4: st = granula_measure_energies(ps, g, o, 0.01, e); break;
+      case 5: st = granula_measure_profile(ps, 0, 2, -0.01, 0.01, 4, h); break;
+      case 6: st = granula_section_create(ps, 0, 0.001, 2, 0, 0.01, 2, 1, 1, 1, &sec); break;
+      default: st = granula_triaxial_create(ps, lo, hi, mat, 3e7, &tx); break;
+      }
+      a.budget = -1;
+      if (st == GRANULA_OK) {
+        done = 1;
+        if (sec) granula_section_destroy(sec);
+        if (tx) {
+          int w[6];
+          GR_OK(c, granula_triaxial_walls(tx, w));
+          granula_triaxial_destroy(tx);
+          for (int q = 5; q >= 0; q--) GR_OK(c, granula_particles_wall_remove(ps, w[q]));
+        }
+      } else {
+        ck_assert_msg(st == GRANULA_E_NOMEM, "helper %d, k = %ld: %s", which, k, granula_status_name(st));
+      }
+      /* (a failed triaxial_create removes the walls it added, but the
+       * engine may keep the wall array it grew: checked at the end) */
+      if (!done && which != 7) ck_assert_msg(a.live == live0, "helper %d leaked at k = %ld", which, k);
+    }
+    ck_assert_msg(done, "helper %d never succeeded", which);
+  }
+  GR_OK(c, granula_particles_step(ps, 1));
+  granula_particles_destroy(ps);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+  ck_assert_int_eq(a.live, 0);
+}
+END_TEST
+
 Suite *granula_suite_scene(void) {
   Suite *s = suite_create("scene");
   TCase *t = tcase_create("arrays");
@@ -901,6 +966,7 @@ Suite *granula_suite_scene(void) {
   tcase_add_test(e, coordination_lattice);
   tcase_add_test(e, section_tracker_free_flight);
   tcase_add_test(e, triaxial_servo_short);
+  tcase_add_test(e, measure_fault_injection);
   suite_add_tcase(s, e);
   return s;
 }

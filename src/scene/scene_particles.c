@@ -30,14 +30,14 @@ static int fetch_contacts(const granula_particles *ps, int want_ids, int want_da
   if (ids) *ids = want_ids ? granula__malloc(ctx, 2 * n1 * sizeof **ids) : NULL;
   if (data) *data = want_data ? granula__malloc(ctx, GRANULA_CONTACT_DATA * n1 * sizeof **data) : NULL;
   if ((want_ids && !*ids) || (want_data && !*data)) {
-    if (ids) granula__free(ctx, *ids);
-    if (data) granula__free(ctx, *data);
+    if (ids) granula__free(ctx, *ids), *ids = NULL;
+    if (data) granula__free(ctx, *data), *data = NULL;
     return granula__error(ctx, GRANULA_E_NOMEM, "scene: out of memory copying %lld contacts", (long long)*nc);
   }
   if (*nc > 0) st = granula_particles_get_contacts(ps, 0, *nc, want_ids ? *ids : NULL, want_data ? *data : NULL);
   if (st) {
-    if (ids) granula__free(ctx, *ids);
-    if (data) granula__free(ctx, *data);
+    if (ids) granula__free(ctx, *ids), *ids = NULL;
+    if (data) granula__free(ctx, *data), *data = NULL;
   }
   return st;
 }
