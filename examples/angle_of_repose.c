@@ -60,10 +60,13 @@ int main(int argc, char **argv) {
   granula_psd *psd;
   CHECK(granula_psd_create_table(ctx, 5, d, P, GRANULA_PSD_BY_MASS, 99, &psd));
   /* rough floor (fixed grains of the same PSD) over a smooth wall */
-  const double flo[2] = {0, 0}, fhi[2] = {Lx, Ly};
+  /* in two pieces, so that no floor grain straddles the gate's plane */
+  const double flo[2] = {0, 0}, fhi[2] = {W, Ly}, flo2[2] = {W, 0}, fhi2[2] = {Lx, Ly};
   const int fper[2] = {0, 1};
-  int64_t nfloor;
+  int64_t nfloor, nf2;
   CHECK(granula_scene_add_floor(ps, psd, flo, fhi, fper, 0.0, sand, NULL, &nfloor));
+  CHECK(granula_scene_add_floor(ps, psd, flo2, fhi2, fper, 0.0, sand, NULL, &nf2));
+  nfloor += nf2;
   int w;
   const double o[3] = {0, 0, 0}, up[3] = {0, 0, 1};
   CHECK(granula_particles_add_wall(ps, o, up, smooth, &w));
@@ -106,7 +109,7 @@ int main(int argc, char **argv) {
          settled ? "settled" : "not settled");
   /* collapse: remove the gate, run to rest */
   CHECK(granula_particles_wall_remove(ps, gate));
-  CHECK(granula_scene_deposit(ps, ke_thr, 0.06, 5000, NULL, NULL, NULL, &settled));
+  CHECK(granula_scene_deposit(ps, ke_thr, 0.12, 5000, NULL, NULL, NULL, &settled));
   /* profile from contact points; the slope from a least-squares line over
    * the part of the profile between 20% and 80% of its height (above the
    * floor layer) */
@@ -130,14 +133,30 @@ int main(int argc, char **argv) {
   }
   fclose(csv);
   double slope = nfit > 1 ? (nfit * sxz - sx * sz) / (nfit * sxx - sx * sx) : NAN;
+  /* the thesis reads "the steepest angle of the deposit profile": the
+   * steepest least-squares slope over any 10 consecutive bins (20 mm,
+   * about 8 grains) between 10% and 90% of the height */
+  double steep = 0;
+  for (int b0 = 0; b0 + 10 <= NB; b0++) {
+    double ax = 0, az = 0, axx = 0, axz = 0;
+    int k = 0;
+    for (int b = b0; b < b0 + 10; b++) {
+      double xb = (b + 0.5) * Lx / NB, rel = (h[b] - floor_top) / (hmax - floor_top);
+      if (isnan(h[b]) || rel < 0.1 || rel > 0.9) break;
+      ax += xb, az += h[b], axx += xb * xb, axz += xb * h[b], k++;
+    }
+    if (k < 10) continue;
+    double sl = -(k * axz - ax * az) / (k * axx - ax * ax);
+    if (sl > steep) steep = sl;
+  }
   double front;
   CHECK(granula_measure_front(ps, 0, 0.01, &front));
   struct timespec t1;
   clock_gettime(CLOCK_MONOTONIC, &t1);
   double wall = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
-  printf("eta = %.2f: angle of repose %.1f deg (thesis: 31.3 deg at eta = 0.1, lower at eta = 0), "
-         "deposit height %.4f m, front (1%%) %.4f m, %s\n",
-         eta, -atan(slope) * DEG, hmax, front, settled ? "at rest" : "still moving at t_max");
+  printf("eta = %.2f: angle of repose (steepest 20 mm) %.1f deg, mean slope (20-80%% of height) %.1f deg "
+         "(thesis: 31.3 deg at eta = 0.1, lower at eta = 0); deposit height %.4f m, front (1%%) %.4f m, %s\n",
+         eta, atan(steep) * DEG, -atan(slope) * DEG, hmax, front, settled ? "at rest" : "still moving at t_max");
   printf("wall time %.0f s; wrote %s\n", wall, csvname);
   granula_psd_destroy(psd);
   granula_particles_destroy(ps);

@@ -125,7 +125,7 @@ static inline int sc_triaxial(int dense, double p0, size_t N, double eps_max, ui
 }
 
 typedef struct {
-  double angle, height, front, wall;
+  double angle, mean_angle, height, front, wall;
   size_t n;
   int settled;
 } sc_repose_result;
@@ -184,7 +184,7 @@ static inline int sc_repose(double eta, double Ly, uint64_t seed, const char *cs
   SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_NORMAL, 0.0));
   SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_TANGENTIAL, 0.0));
   SC_TRY(granula_particles_wall_remove(ps, gate));
-  SC_TRY(granula_scene_deposit(ps, ke, 0.06, 5000, NULL, NULL, NULL, &settled));
+  SC_TRY(granula_scene_deposit(ps, ke, 0.12, 5000, NULL, NULL, NULL, &settled));
   enum { NB = 100 };
   double h[NB];
   SC_TRY(granula_measure_profile(ps, 0, 2, 0.0, Lx, NB, h));
@@ -204,7 +204,21 @@ static inline int sc_repose(double eta, double Ly, uint64_t seed, const char *cs
   }
   if (f) fclose(f);
   double slope = nfit > 1 ? (nfit * sxz - sx * sz) / (nfit * sxx - sx * sx) : NAN;
-  res->angle = -atan(slope) * SC_DEG;
+  double steep = 0; /* steepest 10-bin least-squares slope, 10%..90% of the height */
+  for (int b0 = 0; b0 + 10 <= NB; b0++) {
+    double ax = 0, az = 0, axx = 0, axz = 0;
+    int k = 0;
+    for (int b = b0; b < b0 + 10; b++) {
+      double xb = (b + 0.5) * Lx / NB, rel = (h[b] - ft) / (hmax - ft);
+      if (isnan(h[b]) || rel < 0.1 || rel > 0.9) break;
+      ax += xb, az += h[b], axx += xb * xb, axz += xb * h[b], k++;
+    }
+    if (k < 10) continue;
+    double sl = -(k * axz - ax * az) / (k * axx - ax * ax);
+    if (sl > steep) steep = sl;
+  }
+  res->angle = atan(steep) * SC_DEG;
+  res->mean_angle = -atan(slope) * SC_DEG;
   res->height = hmax;
   SC_TRY(granula_measure_front(ps, 0, 0.01, &res->front));
   res->n = placed;
