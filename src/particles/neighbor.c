@@ -47,6 +47,7 @@ int granula__extract_history(granula_particles *ps, const char *fn) {
       for (int d = 0; d < 3; d++) {
         e->s[d] = hs[3 * k + d];
         e->r[d] = hr ? hr[3 * k + d] : 0.0;
+        e->fd[d] = ps->hd[c] ? ps->hd[c][3 * k + d] : 0.0;
       }
     }
     for (int64_t k = ps->wfirst[i]; k < ps->wfirst[i + 1]; k++) {
@@ -57,6 +58,7 @@ int granula__extract_history(granula_particles *ps, const char *fn) {
       for (int d = 0; d < 3; d++) {
         e->s[d] = ps->whs[c][3 * k + d];
         e->r[d] = ps->whr[c] ? ps->whr[c][3 * k + d] : 0.0;
+        e->fd[d] = ps->whd[c][3 * k + d];
       }
     }
   }
@@ -71,8 +73,14 @@ int granula__extract_history(granula_particles *ps, const char *fn) {
 static int carry_hash(granula_particles *ps, const char *fn, int64_t *mask_out) {
   int64_t cap = 16;
   while (cap < 2 * ps->ncarry + 2) cap *= 2;
-  if (granula__grow(ps->ctx, (void **)&ps->hash, &ps->cap_hash, cap, sizeof(int64_t)))
-    return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the contact-history table", fn);
+  if (cap > ps->cap_hash || !ps->hash) {
+    /* powers of two, with one doubling of headroom */
+    int64_t *h = granula__realloc(ps->ctx, ps->hash, (size_t)(2 * cap) * sizeof(int64_t));
+    if (!h) return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the contact-history table", fn);
+    ps->hash = h;
+    ps->cap_hash = 2 * cap;
+  }
+  cap = ps->cap_hash; /* use the whole table: fewer probes */
   int64_t mask = cap - 1;
   for (int64_t h = 0; h < cap; h++) ps->hash[h] = -1;
   for (int64_t e = 0; e < ps->ncarry; e++) {
@@ -102,25 +110,29 @@ static const gr_carry *carry_find(const granula_particles *ps, int64_t mask, int
 /* ------------------------------------------------------------------ storage */
 
 static int grow_pairs(granula_particles *ps, int64_t need) {
-  int have_hr = !ps->use_rolling || (ps->hr[0] && ps->hr[1]);
-  if (need <= ps->cap_pairs && ps->pj && have_hr) return GRANULA_OK;
+  void **arr[12] = {(void **)&ps->pj,      (void **)&ps->touch[0], (void **)&ps->touch[1], (void **)&ps->hs[0],
+                    (void **)&ps->hs[1],   (void **)&ps->rreact,   (void **)&ps->rflag,    (void **)&ps->hr[0],
+                    (void **)&ps->hr[1],   (void **)&ps->hd[0],    (void **)&ps->hd[1],    (void **)&ps->revpos};
+  size_t el[12] = {sizeof(int32_t),    1, 1, 3 * sizeof(double), 3 * sizeof(double), 6 * sizeof(double), 1,
+                   3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), sizeof(int32_t)};
+  int on[12] = {1, 1, 1, 1, 1, 1, 1, ps->use_rolling, ps->use_rolling, ps->use_damping, ps->use_damping, 1};
+  int complete = ps->pj != NULL;
+  for (int i = 0; i < 12; i++) {
+    if (!on[i] && *arr[i]) {
+      granula__free(ps->ctx, *arr[i]);
+      *arr[i] = NULL;
+    }
+    if (on[i] && !*arr[i]) complete = 0;
+  }
+  if (need <= ps->cap_pairs && complete) return GRANULA_OK;
   int64_t nc = ps->cap_pairs > 0 ? ps->cap_pairs : 1024;
-  while (nc < need) nc = nc + nc / 2;
-  void **arr[9] = {(void **)&ps->pj,     (void **)&ps->touch[0], (void **)&ps->touch[1],
-                   (void **)&ps->hs[0],  (void **)&ps->hs[1],    (void **)&ps->react[0],
-                   (void **)&ps->react[1], (void **)&ps->hr[0],  (void **)&ps->hr[1]};
-  size_t el[9] = {sizeof(int32_t), 1, 1, 3 * sizeof(double), 3 * sizeof(double), 6 * sizeof(double),
-                  6 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double)};
-  int na = ps->use_rolling ? 9 : 7;
-  for (int i = 0; i < na; i++) {
+  while (nc < need) nc = nc + nc / 4 + 1024;
+  if (nc > INT32_MAX) return GRANULA_E_NOMEM;
+  for (int i = 0; i < 12; i++) {
+    if (!on[i]) continue;
     void *q = granula__realloc(ps->ctx, *arr[i], (size_t)nc * el[i]);
     if (!q) return GRANULA_E_NOMEM;
     *arr[i] = q;
-  }
-  if (!ps->use_rolling) {
-    granula__free(ps->ctx, ps->hr[0]);
-    granula__free(ps->ctx, ps->hr[1]);
-    ps->hr[0] = ps->hr[1] = NULL;
   }
   ps->cap_pairs = nc;
   return GRANULA_OK;
@@ -130,12 +142,13 @@ static int grow_wpairs(granula_particles *ps, int64_t need) {
   if (need <= ps->cap_wpairs && ps->wj) return GRANULA_OK;
   int64_t nc = ps->cap_wpairs > 0 ? ps->cap_wpairs : 256;
   while (nc < need) nc = nc + nc / 2;
-  void **arr[9] = {(void **)&ps->wj,      (void **)&ps->wtouch[0], (void **)&ps->wtouch[1],
-                   (void **)&ps->whs[0],  (void **)&ps->whs[1],    (void **)&ps->wreact[0],
-                   (void **)&ps->wreact[1], (void **)&ps->whr[0],  (void **)&ps->whr[1]};
-  size_t el[9] = {sizeof(int32_t), 1, 1, 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double),
-                  3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double)};
-  for (int i = 0; i < 9; i++) {
+  void **arr[11] = {(void **)&ps->wj,      (void **)&ps->wtouch[0], (void **)&ps->wtouch[1],
+                    (void **)&ps->whs[0],  (void **)&ps->whs[1],    (void **)&ps->wreact[0],
+                    (void **)&ps->wreact[1], (void **)&ps->whr[0],  (void **)&ps->whr[1],
+                    (void **)&ps->whd[0],  (void **)&ps->whd[1]};
+  size_t el[11] = {sizeof(int32_t), 1, 1, 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double),
+                   3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double)};
+  for (int i = 0; i < 11; i++) {
     void *q = granula__realloc(ps->ctx, *arr[i], (size_t)nc * el[i]);
     if (!q) return GRANULA_E_NOMEM;
     *arr[i] = q;
@@ -144,10 +157,11 @@ static int grow_wpairs(granula_particles *ps, int64_t need) {
   return GRANULA_OK;
 }
 
-/* Wall list: for each owned slot the active walls whose plane is within
- * R + skin in front of the centre (and not more than R behind it: a centre
- * behind the plane is a particle that passed through, caught as a runaway
- * overlap by the kernel). */
+/* Wall list: for each free owned slot the active walls whose plane is
+ * within R + skin in front of its centre.  A particle whose centre is behind
+ * a plane at build time is on the far side and never interacts with it; one
+ * that crosses the plane between builds is caught by the kernel as a
+ * runaway overlap (delta > R/2). */
 static int wall_list(granula_particles *ps, const char *fn) {
   int64_t n = ps->nlocal, m = 0;
   const double *x = ps->x[ps->cur];
@@ -155,13 +169,14 @@ static int wall_list(granula_particles *ps, const char *fn) {
   for (int64_t i = 0; i < n; i++) {
     ps->wfirst[i] = m;
     double r = x[4 * i + 3];
+    if (ps->fixed[i]) continue; /* a fixed particle never feels a wall */
     for (int w = 0; w < ps->nwall; w++) {
       const gr_wall *wl = &ps->wall[w];
       if (!wl->active) continue;
       double p[3];
       granula__wall_point(ps, wl, ps->time, p);
       double d = (x[4 * i] - p[0]) * wl->n[0] + (x[4 * i + 1] - p[1]) * wl->n[1] + (x[4 * i + 2] - p[2]) * wl->n[2];
-      if (d >= r + ps->skin || d <= -r) continue;
+      if (d >= r + ps->skin || d <= 0) continue;
       if (m >= ps->cap_wpairs && grow_wpairs(ps, m + 1))
         return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the wall list", fn);
       ps->wj[m++] = (int32_t)w;
@@ -242,6 +257,74 @@ static int bin_items(granula_particles *ps, int64_t n, const char *fn) {
   return GRANULA_OK;
 }
 
+/* ------------------------------------------------------------------ pair rows */
+
+typedef struct {
+  granula_particles *ps;
+  int fill; /* 0: count into pfirst[i]; 1: write pj from pfirst[i] */
+} row_arg;
+
+/* The half-list row of owner i: partners j > i (owned) or ghosts whose
+ * source id is larger, within R_i + R_j + skin, in ascending slot order. */
+static void rows_fn(void *arg, int64_t begin, int64_t end, int worker) {
+  (void)worker;
+  row_arg *ra = arg;
+  granula_particles *ps = ra->ps;
+  const double *restrict x = ps->x[ps->cur];
+  const int64_t *restrict id = ps->id;
+  const int64_t *restrict cf = ps->cell_first;
+  const int32_t *restrict items = ps->cell_items;
+  const double skin = ps->skin;
+  const double *restrict im = ps->inv_mass; /* 0 for fixed particles (and their images) */
+  const int64_t n = ps->nlocal, gx = ps->gn[0], gy = ps->gn[1], gz = ps->gn[2];
+  int32_t *restrict pj = ps->pj;
+  for (int64_t i = begin; i < end; i++) {
+    const double xi = x[4 * i], yi = x[4 * i + 1], zi = x[4 * i + 2], ri = x[4 * i + 3];
+    const int64_t ix = cell_coord(xi, ps->glo[0], ps->ginv, gx), iy = cell_coord(yi, ps->glo[1], ps->ginv, gy),
+                  iz = cell_coord(zi, ps->glo[2], ps->ginv, gz);
+    const int fixed_i = im[i] == 0.0;
+    int64_t a = ra->fill ? ps->pfirst[i] : 0, np = a;
+    for (int64_t cz = iz - 1; cz <= iz + 1; cz++) {
+      if (cz < 0 || cz >= gz) continue;
+      for (int64_t cy = iy - 1; cy <= iy + 1; cy++) {
+        if (cy < 0 || cy >= gy) continue;
+        for (int64_t cx = ix - 1; cx <= ix + 1; cx++) {
+          if (cx < 0 || cx >= gx) continue;
+          const int64_t c = cx + gx * (cy + gy * cz);
+          for (int64_t q = cf[c]; q < cf[c + 1]; q++) {
+            const int64_t j = items[q];
+            if (j < n) {
+              if (j <= i) continue;
+            } else if (!(id[i] < id[j])) {
+              continue;
+            }
+            if (fixed_i && im[j] == 0.0) continue; /* two fixed particles: no contact */
+            const double dx = xi - x[4 * j], dy = yi - x[4 * j + 1], dz = zi - x[4 * j + 2];
+            const double rc = ri + x[4 * j + 3] + skin;
+            if (dx * dx + dy * dy + dz * dz >= rc * rc) continue;
+            if (ra->fill) pj[np] = (int32_t)j;
+            np++;
+          }
+        }
+      }
+    }
+    if (!ra->fill) {
+      ps->pfirst[i] = np;
+      continue;
+    }
+    /* deterministic order inside the row: ascending partner slot */
+    for (int64_t u = a + 1; u < np; u++) {
+      const int32_t v = pj[u];
+      int64_t w = u - 1;
+      while (w >= a && pj[w] > v) {
+        pj[w + 1] = pj[w];
+        w--;
+      }
+      pj[w + 1] = v;
+    }
+  }
+}
+
 /* ------------------------------------------------------------------ rebuild */
 
 static void remove_lost(granula_particles *ps, unsigned char *keep) {
@@ -289,8 +372,8 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
   if (st) return st;
   ps->nghost = 0;
   int64_t n = ps->nlocal;
-  /* scratch: permutation (8 bytes) and array permute (32 bytes per slot) */
-  size_t need = (size_t)(n + 1) * 32;
+  /* scratch for the array permutation */
+  size_t need = (size_t)(n + 1) * 64; /* the largest per-slot element (8 doubles) */
   if (ps->cap_scratch < need) {
     void *q = granula__realloc(ps->ctx, ps->scratch, need);
     if (!q) return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the spatial sort", fn);
@@ -328,58 +411,22 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
       granula__grow(ps->ctx, (void **)&ps->rfirst, &ps->cap_rfirst, n + 1, sizeof(int64_t)) ||
       granula__grow(ps->ctx, (void **)&ps->wfirst, &ps->cap_wfirst, n + 1, sizeof(int64_t)))
     return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the neighbour list", fn);
-  if (grow_pairs(ps, 8 * n + 16)) return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the neighbour list", fn);
-  const double *x = ps->x[ps->cur];
-  const int64_t *id = ps->id;
-  double skin = ps->skin;
+  /* count pass (parallel), prefix sum, fill pass (parallel): rows are
+   * independent, so the list is the same for any thread count */
+  row_arg ra = {ps, 0};
+  granula__parallel_for(ps->ctx, n, 256, rows_fn, &ra);
   int64_t np = 0;
-  int64_t gx = ps->gn[0], gy = ps->gn[1], gz = ps->gn[2];
   for (int64_t i = 0; i < n; i++) {
+    int64_t cnt = ps->pfirst[i];
     ps->pfirst[i] = np;
-    const double xi = x[4 * i], yi = x[4 * i + 1], zi = x[4 * i + 2], ri = x[4 * i + 3];
-    int64_t ix = cell_coord(xi, ps->glo[0], ps->ginv, gx), iy = cell_coord(yi, ps->glo[1], ps->ginv, gy),
-            iz = cell_coord(zi, ps->glo[2], ps->ginv, gz);
-    for (int64_t cz = iz - 1; cz <= iz + 1; cz++) {
-      if (cz < 0 || cz >= gz) continue;
-      for (int64_t cy = iy - 1; cy <= iy + 1; cy++) {
-        if (cy < 0 || cy >= gy) continue;
-        for (int64_t cx = ix - 1; cx <= ix + 1; cx++) {
-          if (cx < 0 || cx >= gx) continue;
-          int64_t c = cx + gx * (cy + gy * cz);
-          for (int64_t q = ps->cell_first[c]; q < ps->cell_first[c + 1]; q++) {
-            int64_t j = ps->cell_items[q];
-            if (j < n) {
-              if (j <= i) continue;
-            } else if (!(id[i] < id[j])) {
-              continue;
-            }
-            double dx = xi - x[4 * j], dy = yi - x[4 * j + 1], dz = zi - x[4 * j + 2];
-            double rc = ri + x[4 * j + 3] + skin;
-            if (dx * dx + dy * dy + dz * dz >= rc * rc) continue;
-            if (np >= ps->cap_pairs && grow_pairs(ps, np + 1))
-              return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the neighbour list", fn);
-            ps->pj[np++] = (int32_t)j;
-          }
-        }
-      }
-    }
-    /* deterministic order inside the row: ascending partner slot */
-    int64_t a = ps->pfirst[i];
-    for (int64_t u = a + 1; u < np; u++) {
-      int32_t v = ps->pj[u];
-      int64_t w = u - 1;
-      while (w >= a && ps->pj[w] > v) {
-        ps->pj[w + 1] = ps->pj[w];
-        w--;
-      }
-      ps->pj[w + 1] = v;
-    }
+    np += cnt;
   }
   ps->pfirst[n] = np;
+  if (grow_pairs(ps, np + 16)) return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the neighbour list", fn);
+  ra.fill = 1;
+  granula__parallel_for(ps->ctx, n, 256, rows_fn, &ra);
   ps->npairs = np;
   /* 5. reverse list: pairs whose partner is slot p or an image of p */
-  if (granula__grow(ps->ctx, (void **)&ps->rpair, &ps->cap_rpair, np + 1, sizeof(int64_t)))
-    return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the reverse list", fn);
   int64_t *rf = ps->rfirst;
   memset(rf, 0, (size_t)(n + 1) * sizeof(int64_t));
   for (int64_t k = 0; k < np; k++) {
@@ -394,13 +441,15 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
     for (int64_t k = 0; k < np; k++) {
       int64_t j = ps->pj[k];
       int64_t tgt = j < n ? j : ps->ghost_src[j - n];
-      ps->rpair[fill[tgt]++] = k;
+      ps->revpos[k] = (int32_t)fill[tgt]++;
     }
   }
   /* 6. wall list */
   st = wall_list(ps, fn);
   if (st) return st;
   /* 7. carried histories into the new slots */
+  const int64_t *id = ps->id;
+  const double *x = ps->x[ps->cur];
   int64_t mask = 0;
   if (ps->have_carry && ps->ncarry > 0) {
     st = carry_hash(ps, fn, &mask);
@@ -415,8 +464,8 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
       for (int d = 0; d < 3; d++) {
         ps->hs[c][3 * k + d] = e ? sg * e->s[d] : 0.0;
         if (ps->hr[c]) ps->hr[c][3 * k + d] = e ? sg * e->r[d] : 0.0;
+        if (ps->hd[c]) ps->hd[c][3 * k + d] = e ? sg * e->fd[d] : 0.0;
       }
-      for (int d = 0; d < 6; d++) ps->react[c][6 * k + d] = 0.0;
     }
     for (int64_t k = ps->wfirst[i]; k < ps->wfirst[i + 1]; k++) {
       const gr_carry *e = ps->ncarry ? carry_find(ps, mask, id[i], -1 - (int64_t)ps->wj[k]) : NULL;
@@ -424,6 +473,7 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
       for (int d = 0; d < 3; d++) {
         ps->whs[c][3 * k + d] = e ? e->s[d] : 0.0;
         ps->whr[c][3 * k + d] = e ? e->r[d] : 0.0;
+        ps->whd[c][3 * k + d] = e ? e->fd[d] : 0.0;
         ps->wreact[c][3 * k + d] = 0.0;
       }
     }
@@ -435,6 +485,10 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
   ps->have_carry = 0;
   ps->ncarry = 0;
   ps->list_valid = 1;
+  ps->contacts_valid = 0; /* reactions are recomputed on demand */
+  memset(ps->rflag, 0, (size_t)np + 1);
+  ps->rflag_dirty = 0;
+  ps->rbuf = ps->cur;
   ps->rebuilds++;
   granula__partition(ps);
   ps->t_neigh += granula__now() - t0;

@@ -77,6 +77,7 @@ typedef struct {
   int64_t a, b;    /* owner id, partner id (or -1 - wall index) */
   double s[3];     /* tangential spring force on the owner */
   double r[3];     /* rolling moment on the owner */
+  double fd[3];    /* damping force on the owner, last step */
 } gr_carry;
 
 typedef void (*gr_pair_kernel)(granula_particles *ps, int64_t begin, int64_t end, gr_worker *w);
@@ -88,6 +89,7 @@ struct granula_particles {
   double dt;
   double kdt; /* dt seen by the kernels (0 for a force evaluation without a step) */
   int forces_valid; /* f[cur], t[cur] are the forces of the committed state */
+  int contacts_valid; /* touch/history/reactions in buffer rbuf match the list */
   double g[3];
   int has_box;
   double lo[3], hi[3];
@@ -125,6 +127,7 @@ struct granula_particles {
   double *f[2];   /* 3 (cap_local) */
   double *t[2];   /* 3 (cap_local) */
   double *diss[2]; /* 1 cumulative dissipated energy (cap_local) */
+  double *vp, *wp;  /* 3+3, velocities predicted at the force time (damping kernels only) */
   double *wext[2]; /* 1 cumulative external work (cap_local) */
   /* static-ish per slot */
   double *mass;     /* cap_all */
@@ -134,10 +137,8 @@ struct granula_particles {
   int64_t *id;      /* cap_all */
   unsigned char *fixed; /* cap_local */
   double *xbuild;   /* 3, positions at last build (cap_local) */
-  double *fown;     /* 3 force on the owner from its own pairs (cap_local) */
-  double *town;     /* 3 */
-  double *dstep;    /* 1 dissipation of the step by the owner's pairs (cap_local) */
-  double *wstep;    /* 1 wall work of the step */
+  double *own;      /* 8: force, torque on the owner from its own pairs and walls, dissipation
+                       and wall work of the step (one cache line per particle) */
   int *ncontact;    /* contacts of the last step per slot (cap_local, computed on demand) */
   /* optional fluid-force fields (allocated when first set) */
   int has_fluid;
@@ -164,10 +165,13 @@ struct granula_particles {
   unsigned char *touch[2];
   double *hs[2];       /* 3 per pair tangential spring force on the owner */
   double *hr[2];       /* 3 per pair rolling moment on the owner (only if rolling) */
-  double *react[2];    /* 6 per pair: force, torque on the partner */
+  double *hd[2];       /* 3 per pair damping force on the owner (only if damping; energy bookkeeping) */
+  double *rreact;      /* 6 per pair, in reverse-list order: force, torque on the partner */
+  unsigned char *rflag; /* per pair, reverse-list order: reaction written this step */
+  int32_t *revpos;     /* position of pair k in the reverse list */
+  int rflag_dirty;     /* rflag left set by a kernel pass without gather */
   int64_t *rfirst;     /* reverse list: nlocal + 1 */
-  int64_t *rpair;      /* pair indices whose partner is (an image of) this slot */
-  int64_t cap_pfirst, cap_rfirst, cap_wfirst, cap_rpair;
+  int64_t cap_pfirst, cap_rfirst, cap_wfirst;
   /* wall list: per owner slot */
   int64_t nwpairs, cap_wpairs;
   int64_t *wfirst;     /* nlocal + 1 */
@@ -175,6 +179,7 @@ struct granula_particles {
   unsigned char *wtouch[2];
   double *whs[2];      /* 3 */
   double *whr[2];      /* 3 */
+  double *whd[2];      /* 3 */
   double *wreact[2];   /* 3: force on the wall */
   /* cell grid */
   int64_t ncell, cap_cell;
