@@ -458,8 +458,10 @@ GRANULA_API int granula_pack_random(granula_psd *psd, uint64_t seed, const doubl
  * that it tiles a periodic axis exactly.  The particles are added to ps and
  * fixed (granula_particles_set_fixed); their count is written to *count and
  * the first id to *first_id (ids are consecutive; either may be NULL).
- * Holes in the layer are smaller than dmax: add a plane wall at z_floor
- * if small grains must not fall through. */
+ * Along a non-periodic axis the grains lie wholly inside [lo, hi], so
+ * that a floor laid in pieces leaves no grain straddling a wall plane
+ * between them (a gate).  Holes in the layer are smaller than dmax: add a
+ * plane wall at z_floor if small grains must not fall through. */
 GRANULA_API int granula_scene_add_floor(granula_particles *ps, granula_psd *psd, const double lo[2],
                                         const double hi[2], const int periodic[2], double z_floor, int mat,
                                         int64_t *first_id, int64_t *count);
@@ -506,7 +508,10 @@ typedef struct granula_triaxial granula_triaxial;
  * of [lo, hi], normals inward, added to ps (which should hold the sample,
  * entirely inside the box, and no gravity).  kn is the particle-wall normal
  * stiffness (N/m) used for the servo gain.  The walls stay in ps after
- * destruction of the handle. */
+ * destruction of the handle.  Quasi-static tests scale the particle
+ * density (ERRATA 13, thesis Ch. 4.3.1: 2.65e12 kg/m^3); without gravity
+ * this only rescales time, and the inertial number
+ * I = rate d sqrt(rho / p0) is what must stay small (about 1e-3). */
 GRANULA_API int granula_triaxial_create(granula_particles *ps, const double lo[3], const double hi[3],
                                         int wall_mat, double kn, granula_triaxial **tx);
 GRANULA_API int granula_triaxial_destroy(granula_triaxial *tx);
