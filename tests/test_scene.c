@@ -66,6 +66,7 @@ START_TEST(psd_uniform_ks_and_seed) {
   qsort(d, NKS, sizeof *d, cmp_d);
   range r = {1e-3, 2e-3};
   double D = ks_stat(d, NKS, uniform_cdf, &r);
+  fprintf(stderr, "psd uniform: KS D = %.4f (bound %.4f, N = %d)\n", D, KS_C001 / sqrt(NKS), NKS);
   ck_assert_msg(D < KS_C001 / sqrt(NKS), "KS D = %g >= %g", D, KS_C001 / sqrt(NKS));
   /* power: the same sample is far from a uniform law on [1, 2.2] mm */
   range wrong = {1e-3, 2.2e-3};
@@ -123,6 +124,8 @@ START_TEST(psd_mass_curve_reproduced) {
   /* KS against the number CDF implied by the curve */
   qsort(d, NKS, sizeof *d, cmp_d);
   double D = ks_stat(d, NKS, psd_cdf_number, p);
+  fprintf(stderr, "psd sieve curve: KS D = %.4f (bound %.4f), worst mass-fraction error %.4f (tol 0.02)\n", D,
+          KS_C001 / sqrt(NKS), worst);
   ck_assert_msg(D < KS_C001 / sqrt(NKS), "KS D = %g", D);
   /* power: reading the sieve curve as a number curve is detectably wrong */
   granula_psd *wrong;
