@@ -73,7 +73,8 @@ static int slot_arrays(granula_particles *ps, gr_arr *a) {
  * capacity unchanged. */
 int granula__ps_grow_all(granula_particles *ps, int64_t need) {
   if (need <= ps->cap_all && ps->x[0]) return GRANULA_OK;
-  int64_t nc = ps->cap_all > 0 ? ps->cap_all : 64;
+  /* first allocation: the request plus room for periodic ghosts; later 1.5x */
+  int64_t nc = ps->cap_all > 0 ? ps->cap_all : need + need / 8 + 64;
   while (nc < need) nc = nc + nc / 2 + 64;
   gr_arr a[GR_MAXARR];
   int na = slot_arrays(ps, a);
@@ -193,9 +194,17 @@ int granula_particles_create(granula_ctx *ctx, granula_particles **out) {
   return GRANULA_OK;
 }
 
+int granula__particles_use(granula_particles *ps, int delta) {
+  ps->users += delta;
+  return ps->users;
+}
+
 int granula_particles_destroy(granula_particles *ps) {
   if (!ps) return GRANULA_OK;
   granula_ctx *ctx = ps->ctx;
+  if (ps->users > 0)
+    return granula__error(ctx, GRANULA_E_STATE, "granula_particles_destroy: %d coupler(s) still use this particle system",
+                          ps->users);
   gr_arr a[GR_MAXARR];
   int na = slot_arrays(ps, a);
   for (int i = 0; i < na; i++) granula__free(ctx, *a[i].p);
