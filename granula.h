@@ -492,16 +492,16 @@ typedef struct granula_psd granula_psd;
  * lives in the handle: the same seed gives the same diameters on every
  * platform.  Tables are copied.  On failure *psd is NULL. */
 GRANULA_API int granula_psd_create_table(granula_ctx *ctx, size_t npts, const double *diam,
-                                         const double *percent_passing, int basis, uint64_t seed,
+                                         const double *percent_passing, int basis, int64_t seed,
                                          granula_psd **psd);
 /* Uniform in diameter (by number) over [dmin, dmax]; dmin == dmax gives a
  * monodisperse sample. */
-GRANULA_API int granula_psd_create_uniform(granula_ctx *ctx, double dmin, double dmax, uint64_t seed,
+GRANULA_API int granula_psd_create_uniform(granula_ctx *ctx, double dmin, double dmax, int64_t seed,
                                            granula_psd **psd);
 /* NULL accepted. */
 GRANULA_API int granula_psd_destroy(granula_psd *psd);
 /* Restart the handle's random stream from seed. */
-GRANULA_API int granula_psd_seed(granula_psd *psd, uint64_t seed);
+GRANULA_API int granula_psd_seed(granula_psd *psd, int64_t seed);
 /* Draw n diameters (m) into diam[n] (advances the stream). */
 GRANULA_API int granula_psd_sample(granula_psd *psd, size_t n, double *diam);
 /* Cumulative fraction (0..1) finer than d, by number (basis =
@@ -529,7 +529,7 @@ GRANULA_API int granula_psd_mean_volume(const granula_psd *psd, double *volume);
  * may be NULL).  Reproducible from the two seeds.  Uses a cell grid: cost
  * is O(n * max_tries) for a loose packing.  Nothing is added to a particle
  * system: pass the arrays to granula_particles_add. */
-GRANULA_API int granula_pack_random(granula_psd *psd, uint64_t seed, const double lo[3], const double hi[3],
+GRANULA_API int granula_pack_random(granula_psd *psd, int64_t seed, const double lo[3], const double hi[3],
                                     const int periodic[3], size_t n, int max_tries, double gap, double *pos,
                                     double *radius, size_t *placed, double *porosity);
 

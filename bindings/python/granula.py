@@ -135,6 +135,34 @@ GP_COURANT_MAX = 6
 GP_CONVECTION = 7
 CONV_UPWIND = 1
 CONV_VAN_LEER = 2
+PSD_BY_NUMBER = 1
+PSD_BY_MASS = 2
+TX_SXX = 0
+TX_SYY = 1
+TX_SZZ = 2
+TX_P = 3
+TX_Q = 4
+TX_EPS_AXIAL = 5
+TX_EPS_VOL = 6
+TX_SIN_PHI = 7
+TX_POROSITY = 8
+TX_VOLUME = 9
+TX_LX = 10
+TX_LO = 13
+TX_HI = 16
+TX_STATE = 19
+ENERGY_E0 = 0
+ENERGY_EP = 1
+ENERGY_EK_TRANS = 2
+ENERGY_EK_ROT = 3
+ENERGY_DISS = 4
+ENERGY_COUNT = 5
+FLUX_P = 0
+FLUX_FX = 1
+FLUX_FY = 2
+FLUX_FZ = 3
+FLUX_MASS = 4
+FLUX_COUNT = 5
 PARTICLE_FIELD_COMPONENTS = {P_POSITION: 3, P_VELOCITY: 3, P_OMEGA: 3, P_FORCE: 3, P_TORQUE: 3, P_RADIUS: 1, P_MASS: 1, P_MATERIAL: 1, P_FIXED: 1, P_EXTERNAL_FORCE: 3, P_DRAG_COEFF: 1, P_DRAG_VELOCITY: 3, P_FLUID_FORCE: 3, P_COORDINATION: 1}
 PARTICLE_MEASURE_COMPONENTS = {M_TIME: 1, M_STEP: 1, M_KINETIC_TRANSLATIONAL: 1, M_KINETIC_ROTATIONAL: 1, M_POTENTIAL: 1, M_ELASTIC: 1, M_DISSIPATED: 1, M_MOMENTUM: 3, M_CONTACTS: 1, M_COORDINATION: 1, M_LOST: 1, M_EXTERNAL_WORK: 1, M_REBUILDS: 1, M_TIMING: 3, M_NEIGHBOR_PAIRS: 1}
 GRID_FIELD_COMPONENTS = {G_VELOCITY: 3, G_PRESSURE: 1, G_POROSITY: 1, G_SOURCE: 3, G_EXCHANGE: 1, G_K: 1, G_EPSILON: 1, G_NU_T: 1}
@@ -193,6 +221,42 @@ _PROTOTYPES = {
     'granula_grid_measure': ('int', ('h', 'int', 'double*', )),
     'granula_grid_get_geometry': ('int', ('h', 'int64*', 'double*', 'double*', 'double*', )),
     'granula_grid_boundary_flux': ('int', ('h', 'int', 'double*', )),
+    'granula_psd_create_table': ('int', ('h', 'size', 'double*', 'double*', 'int', 'int64', 'hp', )),
+    'granula_psd_create_uniform': ('int', ('h', 'double', 'double', 'int64', 'hp', )),
+    'granula_psd_destroy': ('int', ('h', )),
+    'granula_psd_seed': ('int', ('h', 'int64', )),
+    'granula_psd_sample': ('int', ('h', 'size', 'double*', )),
+    'granula_psd_cdf': ('int', ('h', 'double', 'int', 'double*', )),
+    'granula_psd_range': ('int', ('h', 'double*', 'double*', )),
+    'granula_psd_mean_volume': ('int', ('h', 'double*', )),
+    'granula_pack_random': ('int', ('h', 'int64', 'double*', 'double*', 'int*', 'size', 'int', 'double', 'double*', 'double*', 'size*', 'double*', )),
+    'granula_scene_add_floor': ('int', ('h', 'h', 'double*', 'double*', 'int*', 'double', 'int', 'int64*', 'int64*', )),
+    'granula_scene_deposit': ('int', ('h', 'double', 'double', 'int64', 'double*', 'double*', 'double*', 'int*', )),
+    'granula_triaxial_create': ('int', ('h', 'double*', 'double*', 'int', 'double', 'hp', )),
+    'granula_triaxial_destroy': ('int', ('h', )),
+    'granula_triaxial_set_servo': ('int', ('h', 'double', 'int64', 'double', )),
+    'granula_triaxial_compress': ('int', ('h', 'double', 'double', 'double', 'int64', 'int*', )),
+    'granula_triaxial_start_shear': ('int', ('h', 'double', 'double', )),
+    'granula_triaxial_step': ('int', ('h', 'int64', )),
+    'granula_triaxial_state': ('int', ('h', 'double*', )),
+    'granula_triaxial_walls': ('int', ('h', 'int*', )),
+    'granula_stress_from_contacts': ('int', ('h', 'size', 'double*', 'double*', 'double*', 'double*', )),
+    'granula_measure_stress': ('int', ('h', 'double*', 'double*', 'double*', )),
+    'granula_principal_values': ('int', ('h', 'double*', 'double*', 'double*', )),
+    'granula_porosity_spheres': ('int', ('h', 'size', 'double*', 'double*', 'double*', 'double*', 'double*', 'double*', )),
+    'granula_measure_porosity': ('int', ('h', 'double*', 'double*', 'double*', 'double*', )),
+    'granula_measure_coordination': ('int', ('h', 'double*', 'double*', 'int', 'double*', 'int64*', )),
+    'granula_front_position': ('int', ('h', 'size', 'double*', 'double*', 'int', 'double', 'double*', )),
+    'granula_measure_front': ('int', ('h', 'int', 'double', 'double*', )),
+    'granula_front_origin': ('int', ('h', 'size', 'double*', 'double*', 'double*', 'int', 'double', 'double', 'double', 'double*', 'size*', )),
+    'granula_profile_from_contacts': ('int', ('h', 'size', 'int64*', 'double*', 'int', 'int', 'double', 'double', 'size', 'double*', )),
+    'granula_measure_profile': ('int', ('h', 'int', 'int', 'double', 'double', 'size', 'double*', )),
+    'granula_energies': ('int', ('h', 'size', 'double*', 'double*', 'double*', 'double*', 'double*', 'double*', 'double*', 'double', 'double*', )),
+    'granula_measure_energies': ('int', ('h', 'double*', 'double*', 'double', 'double*', )),
+    'granula_section_flux': ('int', ('h', 'size', 'double*', 'double*', 'double*', 'double*', 'double*', 'double*', 'int', 'double', 'int', 'double', 'double', 'size', 'double', 'double', 'double', 'double', 'double*', )),
+    'granula_section_create': ('int', ('h', 'int', 'double', 'int', 'double', 'double', 'size', 'double', 'double', 'double', 'hp', )),
+    'granula_section_destroy': ('int', ('h', )),
+    'granula_section_sample': ('int', ('h', 'double*', )),
     'granula_vtk_create': ('int', ('h', 'hp', )),
     'granula_vtk_destroy': ('int', ('h', )),
     'granula_vtk_set_compression': ('int', ('h', 'int', )),

@@ -73,7 +73,7 @@ static int cmp_desc(const void *a, const void *b) {
   return (x < y) - (x > y);
 }
 
-int granula_pack_random(granula_psd *psd, uint64_t seed, const double lo[3], const double hi[3],
+int granula_pack_random(granula_psd *psd, int64_t seed, const double lo[3], const double hi[3],
                         const int periodic[3], size_t n, int max_tries, double gap, double *pos, double *radius,
                         size_t *placed, double *porosity) {
   if (!psd) return GRANULA_E_INVALID;

@@ -20,7 +20,7 @@ struct granula_psd {
   double *ncum;    /* nseg + 1 cumulative number weights, ncum[nseg] = 1 */
   double *mcum;    /* nseg + 1 cumulative mass weights (of d^3), mcum[nseg] = 1 */
   int mono;        /* dmin == dmax */
-  uint64_t seed;
+  int64_t seed;
   granula__rng rng;
 };
 
@@ -52,7 +52,7 @@ static int psd_alloc(granula_ctx *ctx, size_t nseg, granula_psd **out) {
 }
 
 int granula_psd_create_table(granula_ctx *ctx, size_t npts, const double *diam, const double *percent,
-                             int basis, uint64_t seed, granula_psd **out) {
+                             int basis, int64_t seed, granula_psd **out) {
   if (out) *out = NULL;
   if (!ctx) return GRANULA_E_INVALID;
   if (!out || !diam || !percent)
@@ -113,7 +113,7 @@ int granula_psd_create_table(granula_ctx *ctx, size_t npts, const double *diam, 
   return GRANULA_OK;
 }
 
-int granula_psd_create_uniform(granula_ctx *ctx, double dmin, double dmax, uint64_t seed, granula_psd **out) {
+int granula_psd_create_uniform(granula_ctx *ctx, double dmin, double dmax, int64_t seed, granula_psd **out) {
   if (out) *out = NULL;
   if (!ctx) return GRANULA_E_INVALID;
   if (!out) return granula__error(ctx, GRANULA_E_INVALID, "granula_psd_create_uniform: NULL psd");
@@ -147,7 +147,7 @@ int granula_psd_destroy(granula_psd *p) {
   return GRANULA_OK;
 }
 
-int granula_psd_seed(granula_psd *p, uint64_t seed) {
+int granula_psd_seed(granula_psd *p, int64_t seed) {
   if (!p) return GRANULA_E_INVALID;
   p->seed = seed;
   granula__rng_seed(&p->rng, seed);
