@@ -361,7 +361,114 @@ GRANULA_API int granula_grid_measure(const granula_grid *g, int quantity, double
 
 /* ---- coupler: begin ---- */
 
+/* The coupler joins one particle system and one fluid grid into the
+ * unresolved DEM-CFD method (Zhao thesis Ch. 3.2, 3.5; docs/theory-coupling.md).
+ * Each exchange it (1) computes the porosity of every cell from the
+ * particles, (2) interpolates fluid velocity, porosity and pressure
+ * gradient to the particles, (3) sets on each particle the pressure-gradient
+ * force -V_p grad p (Eq. 3.9) as GRANULA_P_EXTERNAL_FORCE and the drag as
+ * GRANULA_P_DRAG_COEFF / GRANULA_P_DRAG_VELOCITY (integrated exactly by the
+ * DEM: stable for any drag relaxation time), and gives the fluid the
+ * reaction of the drag with the same cell weights as the porosity
+ * (GRANULA_G_SOURCE, and GRANULA_G_EXCHANGE for its implicit part), then
+ * (4) runs `substeps` DEM steps and one fluid step.  The fluid time step
+ * must equal substeps times the DEM time step. */
+
 typedef struct granula_coupler granula_coupler;
+
+/* Drag models (granula_coupler_set_drag, granula_drag_particle).  Each gives
+ * a linear coefficient c (kg/s) per particle, F = c (u - v), u the
+ * interstitial fluid velocity, with w = |u - v|, Re = rho_f d w / mu: */
+#define GRANULA_DRAG_NONE 1           /* c = 0 */
+#define GRANULA_DRAG_STOKES 2         /* c = 3 pi mu d (Stokes 1851), no voidage correction */
+#define GRANULA_DRAG_DIFELICE_THESIS 3 /* c = 3 pi mu d phi(Re) n^-chi(Re) (Zhao thesis Eqs. 3.13-3.14 as
+                                         its reported permeabilities require, ERRATA 1). Default. */
+#define GRANULA_DRAG_DIFELICE 4       /* published Di Felice (1994): c = 3 pi mu d phi(n Re) n^(2-chi(n Re)),
+                                         i.e. F = C_d(Re_s) rho_f pi d^2/8 n^(3-chi) w (u-v), Re_s = n Re */
+#define GRANULA_DRAG_ERGUN_WENYU 5    /* Ergun (n < 0.8) / Wen & Yu (n >= 0.8), Gidaspow form (Eqs. 3.11-3.12,
+                                         ERRATA 7); its own C_d (Schiller-Naumann), ignores set_cd */
+/* chi(Re) = 3.7 - 0.65 exp(-(1.5 - log10 Re)^2 / 2) (Eq. 3.14), 3.7 at Re = 0;
+ * phi(Re) = C_d(Re) Re / 24 of the chosen drag-coefficient law: */
+#define GRANULA_CD_BROWN_LAWLER 1     /* 24/Re (1 + 0.150 Re^0.681) + 0.407/(1 + 8710/Re) (Eq. 3.15). Default. */
+#define GRANULA_CD_DALLAVALLE 2       /* (0.63 + 4.8/sqrt(Re))^2 (Dallavalle 1948; CFDEM, Lethe) */
+#define GRANULA_CD_SCHILLER_NAUMANN 3 /* 24/Re (1 + 0.15 Re^0.687), Re < 1000; 0.44 above (1935) */
+
+/* Porosity methods (granula_coupler_set_porosity). */
+#define GRANULA_POROSITY_CENTROID 1 /* the whole particle volume to the cell holding its centre */
+#define GRANULA_POROSITY_OVERLAP 2  /* exact sphere-cell overlap volume (closed form). Default. */
+
+/* Execution modes (granula_coupler_set_mode). */
+#define GRANULA_COUPLE_SEQUENTIAL 1 /* DEM sub-steps, then the fluid step. Default. */
+#define GRANULA_COUPLE_CONCURRENT 2 /* fluid step of exchange k on a second thread while the DEM
+                                       advances exchange k+1 with forces lagged by one exchange */
+
+/* Diagnostics (granula_coupler_diagnostics); number of doubles written in ().
+ * All refer to the last exchange (call granula_coupler_update first if no
+ * step has been taken yet).  Response times are tau_p = m / c of each
+ * particle, which for a coarse-grained parcel equals that of the real
+ * grain it stands for (diameter D / alpha). */
+#define GRANULA_CDIAG_COURANT 1         /* (1) fluid Courant number max |u_i| dt_f / dx_i */
+#define GRANULA_CDIAG_RESPONSE_RATIO 2  /* (1) exchange interval dt_f over min tau_p (> 1: drag lags badly) */
+#define GRANULA_CDIAG_STOKES_RANGE 3    /* (2) min, max particle Stokes number tau_p |u - v| / d_real */
+#define GRANULA_CDIAG_VOLUME_RATIO 4    /* (1) min over particles of V_cell / V_p (< ~5: use smoothing) */
+#define GRANULA_CDIAG_POROSITY_RANGE 5  /* (2) min, max cell porosity after the clamp */
+#define GRANULA_CDIAG_SOLID_VOLUME 6    /* (2) solid volume deposited on the grid, total particle volume */
+#define GRANULA_CDIAG_REYNOLDS_RANGE 7  /* (2) min, max particle Reynolds number rho_f d_real |u - v| / mu */
+#define GRANULA_CDIAG_EXCHANGES 8       /* (1) exchanges (fluid steps) taken */
+#define GRANULA_CDIAG_TIME 9            /* (1) coupled time, s */
+#define GRANULA_CDIAG_MIN_RESPONSE_TIME 10 /* (1) min tau_p, s */
+
+/* C_d(Re) of a drag-coefficient law (GRANULA_CD_*), Re > 0 and finite
+ * (C_d is infinite at Re = 0).  ctx may be NULL (then no message is kept). */
+GRANULA_API int granula_drag_coefficient(granula_ctx *ctx, int law, double re, double *cd);
+/* The linear drag coefficient c (kg/s, F = c (u - v)) of one sphere of
+ * diameter d at porosity n in (0, 1] and relative speed w >= 0 (w = 0 gives
+ * the finite Stokes-limit value), for a model (GRANULA_DRAG_*) and C_d law.
+ * Pure function; ctx may be NULL. */
+GRANULA_API int granula_drag_particle(granula_ctx *ctx, int model, int cd_law, double rho_f, double mu, double d,
+                                      double n, double w, double *c);
+
+/* Create a coupler of the particle system ps and the grid g.  Both are
+ * borrowed, not copied: they must outlive the coupler, and while it lives
+ * the host must not destroy them (prevented by design only: the particle
+ * and grid destructors cannot see the coupler; see docs/theory-coupling.md).
+ * The coupling fields of every particle (GRANULA_P_EXTERNAL_FORCE,
+ * GRANULA_P_DRAG_COEFF, GRANULA_P_DRAG_VELOCITY) and the grid's porosity,
+ * source and exchange fields are owned by the coupler from now on.
+ * On failure *c is NULL. */
+GRANULA_API int granula_coupler_create(granula_ctx *ctx, granula_particles *ps, granula_grid *g,
+                                       granula_coupler **c);
+/* Destroy (NULL accepted).  Resets the particles' coupling fields to zero. */
+GRANULA_API int granula_coupler_destroy(granula_coupler *c);
+/* Drag model GRANULA_DRAG_* (default GRANULA_DRAG_DIFELICE_THESIS). */
+GRANULA_API int granula_coupler_set_drag(granula_coupler *c, int model);
+/* Drag-coefficient law GRANULA_CD_* (default GRANULA_CD_BROWN_LAWLER). */
+GRANULA_API int granula_coupler_set_cd(granula_coupler *c, int law);
+/* Porosity method GRANULA_POROSITY_*; smoothing_length >= 0 (m): each
+ * particle's volume is spread uniformly over a concentric sphere of radius
+ * max(r, smoothing_length) (for parcels larger than cells; volume is
+ * conserved exactly); min_porosity in [0, 1): the lower clamp (default
+ * 0.05).  Default: overlap, 0, 0.05. */
+GRANULA_API int granula_coupler_set_porosity(granula_coupler *c, int method, double smoothing_length,
+                                             double min_porosity);
+/* DEM steps per fluid step (the thesis's "coupling frequency"), k >= 1
+ * (default 100).  The grid's time step must be k times the DEM's. */
+GRANULA_API int granula_coupler_set_substeps(granula_coupler *c, int k);
+/* GRANULA_COUPLE_SEQUENTIAL or GRANULA_COUPLE_CONCURRENT.  Concurrent mode
+ * runs the fluid on a thread of the coupler's own; it requires that ps and
+ * g do not share a thread pool at the same time, so if the coupler's
+ * context has more than one thread the step returns GRANULA_E_STATE (give
+ * ps and g separate contexts, or keep one thread per context). */
+GRANULA_API int granula_coupler_set_mode(granula_coupler *c, int mode);
+/* Compute porosity, interpolation and forces for the current state and
+ * hand them to ps and g, without stepping. */
+GRANULA_API int granula_coupler_update(granula_coupler *c);
+/* Advance ncfd_steps exchanges: each is `substeps` DEM steps and one fluid
+ * step.  Errors of the engines (e.g. GRANULA_E_UNSTABLE) are passed on;
+ * the state is then that of the last completed exchange. */
+GRANULA_API int granula_coupler_step(granula_coupler *c, int64_t ncfd_steps);
+/* A diagnostic GRANULA_CDIAG_* of the last exchange into out. */
+GRANULA_API int granula_coupler_diagnostics(const granula_coupler *c, int quantity, double *out);
 
 /* ---- coupler: end ---- */
 

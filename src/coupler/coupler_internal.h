@@ -1,0 +1,90 @@
+/* Internal interface of the coupler: geometry (sphere-box overlap),
+ * porosity deposition, drag laws, interpolation.  Not installed.
+ * Everything here is a pure function of its arguments, so it can be tested
+ * without a particle system or a grid. */
+#ifndef GRANULA_COUPLER_INTERNAL_H
+#define GRANULA_COUPLER_INTERNAL_H
+
+#include "../core/core.h"
+
+/* ---- overlap_sphere_box.c ---- */
+
+/* Volume of the ball of radius r centred at the origin intersected with
+ * the orthant {x >= a, y >= b, z >= c}, for any signs of a, b, c
+ * (closed form, exact to rounding). */
+double granula__ball_orthant_volume(double a, double b, double c, double r);
+
+/* Volume of the ball |x - ctr| <= r intersected with the axis-aligned box
+ * [lo, hi] (closed form, exact to rounding; 0 if they do not meet). */
+double granula__sphere_box_volume(const double ctr[3], double r, const double lo[3], const double hi[3]);
+
+/* ---- porosity.c ---- */
+
+/* A uniform Cartesian grid as the coupler sees it (x fastest). */
+typedef struct {
+  int64_t n[3];
+  double lo[3], h[3];
+  int periodic[3];
+} granula__cgrid;
+
+/* Per-particle weights on cells in compressed rows: particle p deposits
+ * fraction w[k] of its volume into cell cell[k], k in [off[p], off[p+1]).
+ * The fractions of a particle sum to 1 (to rounding).  Buffers grow only. */
+typedef struct {
+  int64_t *off;  /* np + 1 */
+  int64_t *cell; /* nnz */
+  double *w;     /* nnz */
+  size_t cap_p, cap_nz;
+  int64_t np, nnz;
+  double *scratch; /* node values of the orthant function */
+  size_t cap_scratch;
+} granula__weights;
+
+#define GRANULA__POROSITY_CENTROID 1
+#define GRANULA__POROSITY_OVERLAP 2
+
+/* Build the weights of np spheres (pos 3np, radius np) on grid g.
+ * method: centroid (the cell holding the centre, weight 1) or overlap
+ * (the exact overlap volume of each cell, divided by the sum over the
+ * cells inside the domain).  smoothing > 0 replaces each radius r by
+ * max(r, smoothing) for the distribution only (the deposited volume is
+ * still the particle's own volume).  Periodic axes wrap; the part of a
+ * sphere outside a non-periodic face is given to the cells inside by the
+ * renormalisation, so the deposited volume always equals the particle
+ * volume.  A centre outside a non-periodic face is clamped to the
+ * boundary cell.  Returns GRANULA_OK or GRANULA_E_NOMEM (weights then
+ * unusable until the next successful call; earlier buffers kept). */
+int granula__weights_build(granula_ctx *ctx, granula__weights *wt, const granula__cgrid *g, int method,
+                           double smoothing, int64_t np, const double *pos, const double *radius);
+void granula__weights_free(granula_ctx *ctx, granula__weights *wt);
+
+/* solid[c] = sum_p w_pc vol[p] / V_cell (solid volume fraction; NOT clamped). */
+void granula__deposit(const granula__weights *wt, const granula__cgrid *g, const double *vol, double *solid);
+
+/* porosity[c] = max(1 - solid[c], min_porosity). */
+void granula__porosity_from_solid(int64_t ncells, const double *solid, double min_porosity, double *porosity);
+
+/* ---- interpolate.c ---- */
+
+/* out[p*nc + k] = sum_c w_pc field[c*nc + k]: the weights of the porosity
+ * used as the interpolation kernel (the transpose of the deposition, so
+ * that action and reaction use the same weights). */
+void granula__gather(const granula__weights *wt, int nc, const double *field, double *out);
+
+/* Cell-centred gradient of a scalar by central differences (one-sided at
+ * non-periodic faces); grad has 3 per cell. */
+void granula__gradient(const granula__cgrid *g, const double *f, double *grad);
+
+/* ---- drag laws (drag_coefficient.c, drag_difelice.c, drag_ergun_wenyu.c) ---- */
+
+/* phi(Re) = C_d(Re) Re / 24: the ratio of the drag to Stokes drag; finite
+ * as Re -> 0 (the Re = 0 limit is returned for Re <= 0). */
+double granula__cd_ratio(int law, double re);
+/* The Di Felice (1994) exponent chi(Re); 3.7 for Re <= 0 (its limit). */
+double granula__difelice_chi(double re);
+/* Linear drag coefficient c (kg/s) of one sphere of diameter d at porosity
+ * n and relative speed w = |u - v| (u interstitial): F = c (u - v).
+ * Arguments are assumed valid (checked by the public entry points). */
+double granula__drag_c(int model, int cd_law, double rho_f, double mu, double d, double n, double w);
+
+#endif
