@@ -460,6 +460,14 @@ GRANULA_API int granula_coupler_set_substeps(granula_coupler *c, int k);
  * context has more than one thread the step returns GRANULA_E_STATE (give
  * ps and g separate contexts, or keep one thread per context). */
 GRANULA_API int granula_coupler_set_mode(granula_coupler *c, int mode);
+/* Fluid density (kg/m^3) and viscosity (Pa s) used by the drag laws; they
+ * must equal the grid's (granula_grid_set_fluid; the grid has no getter).
+ * Default: water, 1000 and 1.0e-3 (the grid's default). */
+GRANULA_API int granula_coupler_set_fluid(granula_coupler *c, double density, double viscosity);
+/* Periodic axes (nonzero = periodic) of the particle box and the grid, which
+ * must agree: the porosity of a particle near a periodic face wraps to the
+ * other side, and the pressure gradient wraps.  Default: none. */
+GRANULA_API int granula_coupler_set_periodic(granula_coupler *c, const int periodic[3]);
 /* Compute porosity, interpolation and forces for the current state and
  * hand them to ps and g, without stepping. */
 GRANULA_API int granula_coupler_update(granula_coupler *c);
