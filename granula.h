@@ -417,6 +417,8 @@ typedef struct granula_coupler granula_coupler;
 #define GRANULA_CDIAG_EXCHANGES 8       /* (1) exchanges (fluid steps) taken */
 #define GRANULA_CDIAG_TIME 9            /* (1) coupled time, s */
 #define GRANULA_CDIAG_MIN_RESPONSE_TIME 10 /* (1) min tau_p, s */
+#define GRANULA_CDIAG_TIMING 11         /* (3) cumulative wall seconds in the DEM, in the fluid (in
+                                           concurrent mode: waiting for it), in the coupling itself */
 
 /* C_d(Re) of a drag-coefficient law (GRANULA_CD_*), Re > 0 and finite
  * (C_d is infinite at Re = 0).  ctx may be NULL (then no message is kept). */

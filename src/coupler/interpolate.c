@@ -5,14 +5,33 @@
 #include "coupler_internal.h"
 
 void granula__gather(const granula__weights *wt, int nc, const double *field, double *out) {
-  for (int64_t p = 0; p < wt->np; p++) {
-    double acc[8] = {0};
-    for (int64_t q = wt->off[p]; q < wt->off[p + 1]; q++) {
-      const double *f = field + wt->cell[q] * nc;
-      for (int k = 0; k < nc; k++) acc[k] += wt->w[q] * f[k];
+  const int64_t *restrict off = wt->off, *restrict cell = wt->cell;
+  const double *restrict w = wt->w;
+  if (nc == 1) {
+    for (int64_t p = 0; p < wt->np; p++) {
+      double a = 0;
+      for (int64_t q = off[p]; q < off[p + 1]; q++) a += w[q] * field[cell[q]];
+      out[p] = a;
     }
-    for (int k = 0; k < nc; k++) out[p * nc + k] = acc[k];
+    return;
   }
+  if (nc == 3) {
+    for (int64_t p = 0; p < wt->np; p++) {
+      double a0 = 0, a1 = 0, a2 = 0;
+      for (int64_t q = off[p]; q < off[p + 1]; q++) {
+        const double *f = field + 3 * cell[q];
+        a0 += w[q] * f[0], a1 += w[q] * f[1], a2 += w[q] * f[2];
+      }
+      out[3 * p] = a0, out[3 * p + 1] = a1, out[3 * p + 2] = a2;
+    }
+    return;
+  }
+  for (int64_t p = 0; p < wt->np; p++)
+    for (int k = 0; k < nc; k++) {
+      double a = 0;
+      for (int64_t q = off[p]; q < off[p + 1]; q++) a += w[q] * field[cell[q] * nc + k];
+      out[p * nc + k] = a;
+    }
 }
 
 void granula__gradient(const granula__cgrid *g, const double *f, double *grad) {

@@ -110,9 +110,12 @@ int granula__weights_build(granula_ctx *ctx, granula__weights *wt, const granula
         t[d][i] = c < -r ? -r : (c > r ? r : c);
       }
     const int64_t sx = m[0] + 1, sy = m[1] + 1;
-    for (int64_t k = 0; k <= m[2]; k++)
-      for (int64_t j = 0; j <= m[1]; j++)
-        for (int64_t i = 0; i <= m[0]; i++)
+    /* the last node of every axis lies at +r (the sphere ends inside the last cell), where the
+     * orthant volume is 0: only the others need the closed form */
+    memset(node, 0, nnodes * sizeof *node);
+    for (int64_t k = 0; k < m[2]; k++)
+      for (int64_t j = 0; j < m[1]; j++)
+        for (int64_t i = 0; i < m[0]; i++)
           node[i + sx * (j + sy * k)] = granula__ball_orthant_volume(t[0][i], t[1][j], t[2][k], r);
     if (grow_nz(ctx, wt, (size_t)(nz + m[0] * m[1] * m[2]))) return GRANULA_E_NOMEM;
     int64_t start = nz;
