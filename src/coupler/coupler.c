@@ -1,0 +1,587 @@
+/* The coupler handle: one particle system and one fluid grid joined into
+ * the unresolved DEM-CFD method (Zhao thesis Ch. 3.2, 3.5; docs/theory-coupling.md).
+ * Written against the public particle and grid APIs only.
+ *
+ * One exchange (sequential mode), with W the porosity weights of the
+ * particles at the start of the interval:
+ *   1. forces on each particle p from the fluid at the start: drag
+ *      coefficient c_p and drag velocity u_p = sum_c W_pc u_c (the DEM
+ *      integrates F = c_p (u_p - v) exactly), and -V_p grad p (Eq. 3.9) as
+ *      the external force;
+ *   2. `substeps` DEM steps; the drag impulse each particle received is
+ *      then exactly c_p (u_p dt - dx_p), dx_p its displacement, because c_p
+ *      and u_p are constant over the interval;
+ *   3. the fluid receives minus those impulses with the same weights W
+ *      (ERRATA 3): f_c = sum_p W_pc c_p (dx_p/dt - u_p) / V_c, plus an
+ *      implicit stabilisation beta_c (u_c^old - u_c^new), beta_c = sum_p
+ *      W_pc c_p / V_c, which vanishes at steady state and keeps strong drag
+ *      stable on the fluid side;
+ *   4. porosity from the particles at the end of the interval, then one
+ *      fluid step over the same interval dt.
+ * Concurrent mode runs step 4 of exchange k on a second thread while the
+ * DEM runs step 2 of exchange k+1; the fluid then uses the impulses and the
+ * porosity of the previous interval (a lag of one exchange). */
+#include "coupler_internal.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <string.h>
+#include <time.h>
+
+#define PI 3.14159265358979323846
+
+struct fluid_job {
+  granula_coupler *c;
+  double dt;
+  int use_src;
+  int status;
+};
+
+struct granula_coupler {
+  granula_ctx *ctx;
+  granula_particles *ps;
+  granula_grid *g;
+  int drag, cd, method, mode, substeps;
+  double smoothing, min_porosity, rho_f, mu;
+  granula__cgrid cg;
+  int64_t ncells;
+  double vcell, box[3];
+
+  /* particles (capacity cap) */
+  int64_t np, np0;
+  size_t cap;
+  int64_t *ids, *ids0;
+  double *pos, *pos0, *vel, *rad, *mass, *matd, *vol, *alpha;
+  double *up, *cp, *cp0, *up0, *fext, *nloc, *gpl;
+
+  /* grid fields */
+  double *gu, *gp, *ggrad, *solid, *gn, *src, *beta, *fsrc, *fbeta;
+  granula__weights w[2];
+  int cur;
+
+  /* material cache */
+  double *mat_cg;
+  int nmat_cap;
+
+  int ready;      /* weights and forces of the current state computed */
+  int pending;    /* concurrent: fsrc/fbeta hold the reaction still to be given to the fluid */
+  double dt_f;    /* last exchange interval */
+  int64_t exchanges;
+  double time;
+
+  /* diagnostics of the last gather */
+  double d_min_tau, d_st[2], d_re[2], d_vratio, d_por[2], d_solid[2], d_courant;
+  double t_dem, t_fluid, t_couple; /* cumulative wall seconds */
+};
+
+static double wall(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_MONOTONIC, &t);
+  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* ------------------------------------------------------------ helpers */
+
+static int grow_d(granula_ctx *ctx, double **p, size_t n) {
+  size_t bytes;
+  if (granula__mul_size(n ? n : 1, sizeof(double), &bytes)) return -1;
+  double *q = granula__realloc(ctx, *p, bytes);
+  if (!q) return -1;
+  *p = q;
+  return 0;
+}
+
+static int ensure_particles(granula_coupler *c, int64_t np) {
+  if ((size_t)np <= c->cap) return GRANULA_OK;
+  size_t n = c->cap ? c->cap : 16;
+  while (n < (size_t)np) n *= 2;
+  double **one[] = {&c->rad, &c->mass, &c->matd, &c->vol, &c->alpha, &c->cp, &c->cp0, &c->nloc};
+  double **three[] = {&c->pos, &c->pos0, &c->vel, &c->up, &c->up0, &c->fext, &c->gpl};
+  for (size_t i = 0; i < sizeof one / sizeof *one; i++)
+    if (grow_d(c->ctx, one[i], n)) goto nomem;
+  for (size_t i = 0; i < sizeof three / sizeof *three; i++)
+    if (grow_d(c->ctx, three[i], 3 * n)) goto nomem;
+  for (int k = 0; k < 2; k++) {
+    int64_t **ip = k ? &c->ids0 : &c->ids;
+    int64_t *q = granula__realloc(c->ctx, *ip, n * sizeof(int64_t));
+    if (!q) goto nomem;
+    *ip = q;
+  }
+  /* every array has at least n entries now (some may have grown before a failure: harmless) */
+  c->cap = n;
+  return GRANULA_OK;
+nomem:
+  return granula__error(c->ctx, GRANULA_E_NOMEM, "granula_coupler: out of memory for %lld particles", (long long)np);
+}
+
+static int get_mat_cg(granula_coupler *c, int64_t np) {
+  int maxm = -1;
+  for (int64_t p = 0; p < np; p++)
+    if ((int)c->matd[p] > maxm) maxm = (int)c->matd[p];
+  if (maxm + 1 > c->nmat_cap) {
+    double *q = granula__realloc(c->ctx, c->mat_cg, (size_t)(maxm + 1) * sizeof(double));
+    if (!q) return granula__error(c->ctx, GRANULA_E_NOMEM, "granula_coupler: out of memory for materials");
+    c->mat_cg = q;
+    c->nmat_cap = maxm + 1;
+  }
+  for (int m = 0; m <= maxm; m++) {
+    double v = 1.0;
+    if (granula_particles_get_material(c->ps, m, GRANULA_MAT_CG_FACTOR, &v) != GRANULA_OK || !(v >= 1.0)) v = 1.0;
+    c->mat_cg[m] = v;
+  }
+  for (int64_t p = 0; p < np; p++) c->alpha[p] = c->mat_cg[(int)c->matd[p]];
+  return GRANULA_OK;
+}
+
+/* read the particle state: count, ids, positions, velocities, radii, masses, materials */
+static int read_particles(granula_coupler *c) {
+  int64_t np;
+  int st = granula_particles_count(c->ps, &np);
+  if (st) return st;
+  if ((st = ensure_particles(c, np))) return st;
+  c->np = np;
+  if (np == 0) return GRANULA_OK;
+  if ((st = granula_particles_get_ids(c->ps, 0, np, c->ids)) || (st = granula_particles_get(c->ps, GRANULA_P_POSITION, 0, np, c->pos)) ||
+      (st = granula_particles_get(c->ps, GRANULA_P_VELOCITY, 0, np, c->vel)) ||
+      (st = granula_particles_get(c->ps, GRANULA_P_RADIUS, 0, np, c->rad)) ||
+      (st = granula_particles_get(c->ps, GRANULA_P_MASS, 0, np, c->mass)) ||
+      (st = granula_particles_get(c->ps, GRANULA_P_MATERIAL, 0, np, c->matd)))
+    return st;
+  for (int64_t p = 0; p < np; p++) c->vol[p] = 4.0 / 3.0 * PI * c->rad[p] * c->rad[p] * c->rad[p];
+  return get_mat_cg(c, np);
+}
+
+/* weights of the current positions into w[cur], porosity into gn */
+static int build_porosity(granula_coupler *c) {
+  int st = granula__weights_build(c->ctx, &c->w[c->cur], &c->cg, c->method, c->smoothing, c->np, c->pos, c->rad);
+  if (st) return granula__error(c->ctx, st, "granula_coupler: out of memory for the porosity weights");
+  granula__deposit(&c->w[c->cur], &c->cg, c->vol, c->solid);
+  granula__porosity_from_solid(c->ncells, c->solid, c->min_porosity, c->gn);
+  double s = 0, v = 0, lo = 1, hi = 0;
+  for (int64_t i = 0; i < c->ncells; i++) {
+    s += c->solid[i];
+    if (c->gn[i] < lo) lo = c->gn[i];
+    if (c->gn[i] > hi) hi = c->gn[i];
+  }
+  for (int64_t p = 0; p < c->np; p++) v += c->vol[p];
+  c->d_solid[0] = s * c->vcell;
+  c->d_solid[1] = v;
+  c->d_por[0] = lo;
+  c->d_por[1] = hi;
+  return GRANULA_OK;
+}
+
+/* fluid -> particles with the weights w[cur]: drag coefficient, drag velocity, -V grad p */
+static int gather_forces(granula_coupler *c) {
+  int st;
+  if ((st = granula_grid_get(c->g, GRANULA_G_VELOCITY, c->gu)) || (st = granula_grid_get(c->g, GRANULA_G_PRESSURE, c->gp)))
+    return st;
+  if (c->np == 0) return GRANULA_OK;
+  granula__gradient(&c->cg, c->gp, c->ggrad);
+  const granula__weights *w = &c->w[c->cur];
+  granula__gather(w, 3, c->gu, c->up);
+  granula__gather(w, 3, c->ggrad, c->gpl);
+  granula__gather(w, 1, c->gn, c->nloc);
+  double mintau = INFINITY, st0 = INFINITY, st1 = 0, re0 = INFINITY, re1 = 0, vr = INFINITY;
+  for (int64_t p = 0; p < c->np; p++) {
+    const double a = c->alpha[p], dreal = 2.0 * c->rad[p] / a;
+    double n = c->nloc[p];
+    if (n > 1.0) n = 1.0;
+    if (!(n > 0.0)) n = c->min_porosity > 0 ? c->min_porosity : 1e-3;
+    const double wx = c->up[3 * p] - c->vel[3 * p], wy = c->up[3 * p + 1] - c->vel[3 * p + 1],
+                 wz = c->up[3 * p + 2] - c->vel[3 * p + 2];
+    const double wm = sqrt(wx * wx + wy * wy + wz * wz);
+    /* coarse graining (Zhao thesis Eq. 7.18): a parcel of diameter D with factor alpha = D/d stands
+     * for alpha^3 grains of diameter d, each feeling the drag of its own Re */
+    const double cc = a * a * a * granula__drag_c(c->drag, c->cd, c->rho_f, c->mu, dreal, n, wm);
+    c->cp[p] = cc;
+    for (int d = 0; d < 3; d++) c->fext[3 * p + d] = -c->vol[p] * c->gpl[3 * p + d]; /* Eq. 3.9 */
+    if (cc > 0.0) {
+      const double tau = c->mass[p] / cc, stk = tau * wm / dreal;
+      if (tau < mintau) mintau = tau;
+      if (stk < st0) st0 = stk;
+      if (stk > st1) st1 = stk;
+    }
+    const double re = c->rho_f * dreal * wm / c->mu;
+    if (re < re0) re0 = re;
+    if (re > re1) re1 = re;
+    const double ratio = c->vcell / c->vol[p];
+    if (ratio < vr) vr = ratio;
+  }
+  c->d_min_tau = mintau;
+  c->d_st[0] = st0, c->d_st[1] = st1, c->d_re[0] = re0, c->d_re[1] = re1, c->d_vratio = vr;
+  if ((st = granula_particles_set(c->ps, GRANULA_P_DRAG_COEFF, 0, c->np, c->cp)) ||
+      (st = granula_particles_set(c->ps, GRANULA_P_DRAG_VELOCITY, 0, c->np, c->up)) ||
+      (st = granula_particles_set(c->ps, GRANULA_P_EXTERNAL_FORCE, 0, c->np, c->fext)))
+    return st;
+  return GRANULA_OK;
+}
+
+/* the reaction of the drag impulses of the interval just run (start state in *0 arrays and
+ * weights w[1-cur]... passed explicitly), into src / beta */
+static void reaction(granula_coupler *c, const granula__weights *w, double dt, double *src, double *beta) {
+  memset(src, 0, (size_t)c->ncells * 3 * sizeof *src);
+  memset(beta, 0, (size_t)c->ncells * sizeof *beta);
+  const double iv = 1.0 / c->vcell;
+  int64_t j = 0; /* rank at the end of the interval (ids ascending in both lists) */
+  for (int64_t i = 0; i < c->np0; i++) {
+    while (j < c->np && c->ids[j] < c->ids0[i]) j++;
+    const double cc = c->cp0[i];
+    if (cc == 0.0) continue;
+    double vbar[3];
+    if (j < c->np && c->ids[j] == c->ids0[i]) {
+      for (int d = 0; d < 3; d++) {
+        double dx = c->pos[3 * j + d] - c->pos0[3 * i + d];
+        if (c->cg.periodic[d]) { /* unwrap a crossing of a periodic face */
+          const double L = c->box[d];
+          dx -= L * floor(dx / L + 0.5);
+        }
+        vbar[d] = dx / dt;
+      }
+    } else {
+      continue; /* removed during the interval (left the box): its impulse left with it */
+    }
+    for (int64_t q = w->off[i]; q < w->off[i + 1]; q++) {
+      const double wc = w->w[q] * cc * iv;
+      const int64_t cell = w->cell[q];
+      for (int d = 0; d < 3; d++) src[3 * cell + d] += wc * (vbar[d] - c->up0[3 * i + d]);
+      beta[cell] += wc;
+    }
+  }
+  /* implicit stabilisation: + beta u_old here, - beta u_new inside the fluid solve */
+  for (int64_t cell = 0; cell < c->ncells; cell++)
+    for (int d = 0; d < 3; d++) src[3 * cell + d] += beta[cell] * c->gu[3 * cell + d];
+}
+
+/* keep the start-of-interval state for the reaction */
+static void save_start(granula_coupler *c) {
+  c->np0 = c->np;
+  memcpy(c->ids0, c->ids, (size_t)c->np * sizeof *c->ids);
+  memcpy(c->pos0, c->pos, (size_t)c->np * 3 * sizeof *c->pos);
+  memcpy(c->cp0, c->cp, (size_t)c->np * sizeof *c->cp);
+  memcpy(c->up0, c->up, (size_t)c->np * 3 * sizeof *c->up);
+}
+
+static int fluid_step(granula_coupler *c, const double *src, const double *beta, double dt) {
+  int st;
+  if ((st = granula_grid_set(c->g, GRANULA_G_POROSITY, c->gn)) || (st = granula_grid_set(c->g, GRANULA_G_SOURCE, src)) ||
+      (st = granula_grid_set(c->g, GRANULA_G_EXCHANGE, beta)) || (st = granula_grid_set_timestep(c->g, dt)) ||
+      (st = granula_grid_step(c->g, 1)))
+    return st;
+  return GRANULA_OK;
+}
+
+static void *fluid_thread(void *arg) {
+  struct fluid_job *j = arg;
+  j->status = fluid_step(j->c, j->c->fsrc, j->c->fbeta, j->dt);
+  return NULL;
+}
+
+static int dem_interval(granula_coupler *c, double *dt) {
+  double t0 = 0.0, t1 = 0.0;
+  *dt = 0.0;
+  int st;
+  if ((st = granula_particles_measure(c->ps, GRANULA_M_TIME, &t0)) || (st = granula_particles_step(c->ps, c->substeps)) ||
+      (st = granula_particles_measure(c->ps, GRANULA_M_TIME, &t1)))
+    return st;
+  *dt = t1 - t0;
+  if (!(*dt > 0.0)) return granula__error(c->ctx, GRANULA_E_STATE, "granula_coupler_step: the DEM time did not advance");
+  return GRANULA_OK;
+}
+
+/* ------------------------------------------------------------ public */
+
+int granula_coupler_create(granula_ctx *ctx, granula_particles *ps, granula_grid *g, granula_coupler **out) {
+  if (out) *out = NULL;
+  if (!ctx) return GRANULA_E_INVALID;
+  if (!ps || !g || !out) return granula__error(ctx, GRANULA_E_INVALID, "granula_coupler_create: NULL argument");
+  int64_t n[3];
+  double lo[3], hi[3], h[3];
+  int st = granula_grid_get_geometry(g, n, lo, hi, h);
+  if (st) return st;
+  granula_coupler *c = granula__calloc(ctx, 1, sizeof *c);
+  if (!c) return granula__error(ctx, GRANULA_E_NOMEM, "granula_coupler_create: out of memory");
+  c->ctx = ctx;
+  c->ps = ps;
+  c->g = g;
+  c->drag = GRANULA_DRAG_DIFELICE_THESIS;
+  c->cd = GRANULA_CD_BROWN_LAWLER;
+  c->method = GRANULA_POROSITY_OVERLAP;
+  c->mode = GRANULA_COUPLE_SEQUENTIAL;
+  c->substeps = 100;
+  c->min_porosity = 0.05;
+  c->rho_f = 1000.0;
+  c->mu = 1.0e-3;
+  for (int d = 0; d < 3; d++) {
+    c->cg.n[d] = n[d];
+    c->cg.lo[d] = lo[d];
+    c->cg.h[d] = h[d];
+    c->cg.periodic[d] = 0;
+    c->box[d] = hi[d] - lo[d];
+  }
+  c->ncells = n[0] * n[1] * n[2];
+  c->vcell = h[0] * h[1] * h[2];
+  size_t nc = (size_t)c->ncells;
+  double **f1[] = {&c->gp, &c->solid, &c->gn, &c->beta, &c->fbeta};
+  double **f3[] = {&c->gu, &c->ggrad, &c->src, &c->fsrc};
+  for (size_t i = 0; i < sizeof f1 / sizeof *f1; i++)
+    if (grow_d(ctx, f1[i], nc)) goto nomem;
+  for (size_t i = 0; i < sizeof f3 / sizeof *f3; i++)
+    if (grow_d(ctx, f3[i], 3 * nc)) goto nomem;
+  granula__ctx_retain(ctx);
+  *out = c;
+  return GRANULA_OK;
+nomem:
+  c->ps = NULL; /* nothing to reset */
+  granula_coupler_destroy(c);
+  return granula__error(ctx, GRANULA_E_NOMEM, "granula_coupler_create: out of memory for %lld cells", (long long)nc);
+}
+
+static void free_all(granula_coupler *c) {
+  granula_ctx *ctx = c->ctx;
+  double *arr[] = {c->pos, c->pos0, c->vel, c->rad, c->mass, c->matd, c->vol, c->alpha, c->up, c->cp, c->cp0, c->up0,
+                   c->fext, c->nloc, c->gpl, c->gu, c->gp, c->ggrad, c->solid, c->gn, c->src, c->beta, c->fsrc,
+                   c->fbeta, c->mat_cg};
+  for (size_t i = 0; i < sizeof arr / sizeof *arr; i++) granula__free(ctx, arr[i]);
+  granula__free(ctx, c->ids);
+  granula__free(ctx, c->ids0);
+  granula__weights_free(ctx, &c->w[0]);
+  granula__weights_free(ctx, &c->w[1]);
+  granula__free(ctx, c);
+}
+
+int granula_coupler_destroy(granula_coupler *c) {
+  if (!c) return GRANULA_OK;
+  int retained = c->ps != NULL;
+  if (c->ps && c->ready && c->np > 0) {
+    /* hand the particles back without fluid forces (best effort; the count may have changed) */
+    int64_t np;
+    if (granula_particles_count(c->ps, &np) == GRANULA_OK && np > 0 && (size_t)np <= c->cap) {
+      memset(c->cp, 0, (size_t)np * sizeof *c->cp);
+      memset(c->up, 0, (size_t)np * 3 * sizeof *c->up);
+      granula_particles_set(c->ps, GRANULA_P_DRAG_COEFF, 0, np, c->cp);
+      granula_particles_set(c->ps, GRANULA_P_DRAG_VELOCITY, 0, np, c->up);
+      granula_particles_set(c->ps, GRANULA_P_EXTERNAL_FORCE, 0, np, c->up);
+    }
+  }
+  granula_ctx *ctx = c->ctx;
+  free_all(c);
+  if (retained) granula__ctx_release(ctx);
+  return GRANULA_OK;
+}
+
+int granula_coupler_set_drag(granula_coupler *c, int model) {
+  if (!c) return GRANULA_E_INVALID;
+  if (model < GRANULA_DRAG_NONE || model > GRANULA_DRAG_ERGUN_WENYU)
+    return granula__error(c->ctx, GRANULA_E_INVALID, "granula_coupler_set_drag: unknown model %d", model);
+  c->drag = model;
+  c->ready = 0;
+  return GRANULA_OK;
+}
+
+int granula_coupler_set_cd(granula_coupler *c, int law) {
+  if (!c) return GRANULA_E_INVALID;
+  if (law < GRANULA_CD_BROWN_LAWLER || law > GRANULA_CD_SCHILLER_NAUMANN)
+    return granula__error(c->ctx, GRANULA_E_INVALID, "granula_coupler_set_cd: unknown law %d", law);
+  c->cd = law;
+  c->ready = 0;
+  return GRANULA_OK;
+}
+
+int granula_coupler_set_porosity(granula_coupler *c, int method, double smoothing_length, double min_porosity) {
+  if (!c) return GRANULA_E_INVALID;
+  if (method != GRANULA_POROSITY_CENTROID && method != GRANULA_POROSITY_OVERLAP)
+    return granula__error(c->ctx, GRANULA_E_INVALID, "granula_coupler_set_porosity: unknown method %d", method);
+  if (!(smoothing_length >= 0.0) || !isfinite(smoothing_length))
+    return granula__error(c->ctx, GRANULA_E_INVALID, "granula_coupler_set_porosity: smoothing length %g", smoothing_length);
+  if (!(min_porosity >= 0.0 && min_porosity < 1.0))
+    return granula__error(c->ctx, GRANULA_E_INVALID, "granula_coupler_set_porosity: min porosity %g not in [0, 1)",
+                          min_porosity);
+  c->method = method;
+  c->smoothing = smoothing_length;
+  c->min_porosity = min_porosity;
+  c->ready = 0;
+  return GRANULA_OK;
+}
+
+int granula_coupler_set_substeps(granula_coupler *c, int k) {
+  if (!c) return GRANULA_E_INVALID;
+  if (k < 1) return granula__error(c->ctx, GRANULA_E_INVALID, "granula_coupler_set_substeps: %d < 1", k);
+  c->substeps = k;
+  return GRANULA_OK;
+}
+
+int granula_coupler_set_mode(granula_coupler *c, int mode) {
+  if (!c) return GRANULA_E_INVALID;
+  if (mode != GRANULA_COUPLE_SEQUENTIAL && mode != GRANULA_COUPLE_CONCURRENT)
+    return granula__error(c->ctx, GRANULA_E_INVALID, "granula_coupler_set_mode: unknown mode %d", mode);
+  c->mode = mode;
+  return GRANULA_OK;
+}
+
+int granula_coupler_set_fluid(granula_coupler *c, double density, double viscosity) {
+  if (!c) return GRANULA_E_INVALID;
+  if (!(density > 0.0) || !isfinite(density) || !(viscosity > 0.0) || !isfinite(viscosity))
+    return granula__error(c->ctx, GRANULA_E_INVALID, "granula_coupler_set_fluid: density %g, viscosity %g", density,
+                          viscosity);
+  c->rho_f = density;
+  c->mu = viscosity;
+  c->ready = 0;
+  return GRANULA_OK;
+}
+
+int granula_coupler_set_periodic(granula_coupler *c, const int periodic[3]) {
+  if (!c) return GRANULA_E_INVALID;
+  if (!periodic) return granula__error(c->ctx, GRANULA_E_INVALID, "granula_coupler_set_periodic: NULL");
+  for (int d = 0; d < 3; d++) c->cg.periodic[d] = periodic[d] != 0;
+  c->ready = 0;
+  return GRANULA_OK;
+}
+
+int granula_coupler_update(granula_coupler *c) {
+  if (!c) return GRANULA_E_INVALID;
+  int st;
+  if ((st = read_particles(c)) || (st = build_porosity(c)) || (st = gather_forces(c))) {
+    c->ready = 0;
+    return st;
+  }
+  /* the grid's porosity: before its first step this also sets the initial porosity */
+  if ((st = granula_grid_set(c->g, GRANULA_G_POROSITY, c->gn))) return st;
+  save_start(c);
+  c->ready = 1;
+  return GRANULA_OK;
+}
+
+/* one sequential exchange from a ready state */
+static int exchange_sequential(granula_coupler *c) {
+  double dt = 0.0, t0 = wall();
+  int st = dem_interval(c, &dt);
+  double t1 = wall();
+  c->t_dem += t1 - t0;
+  if (st) return st;
+  if ((st = read_particles(c))) return st;
+  reaction(c, &c->w[c->cur], dt, c->src, c->beta);
+  c->cur ^= 1;
+  if ((st = build_porosity(c))) return st;
+  double t2 = wall();
+  st = fluid_step(c, c->src, c->beta, dt);
+  double t3 = wall();
+  c->t_fluid += t3 - t2;
+  if (st) return st;
+  c->dt_f = dt;
+  if ((st = gather_forces(c))) return st;
+  save_start(c);
+  c->t_couple += (t2 - t1) + (wall() - t3);
+  return GRANULA_OK;
+}
+
+/* one concurrent exchange: the fluid step with the reaction of the previous interval on a
+ * second thread while the DEM runs this interval */
+static int exchange_concurrent(granula_coupler *c) {
+  double dt = 0.0;
+  int st;
+  if (!(c->dt_f > 0.0)) return exchange_sequential(c); /* the interval length is learnt from the DEM first */
+  if (!c->pending) {
+    memset(c->fsrc, 0, (size_t)c->ncells * 3 * sizeof *c->fsrc);
+    memset(c->fbeta, 0, (size_t)c->ncells * sizeof *c->fbeta);
+  }
+  struct fluid_job job = {c, c->dt_f, 1, GRANULA_OK};
+  pthread_t th;
+  double t0 = wall();
+  int threaded = pthread_create(&th, NULL, fluid_thread, &job) == 0;
+  if (!threaded) granula__log(c->ctx, GRANULA_LOG_WARN, "granula_coupler_step: no fluid thread, running sequentially");
+  int st_dem = dem_interval(c, &dt);
+  double t1 = wall();
+  c->t_dem += t1 - t0;
+  if (threaded) pthread_join(th, NULL);
+  else if (st_dem == GRANULA_OK) fluid_thread(&job);
+  double t2 = wall();
+  c->t_fluid += t2 - t1; /* the part of the fluid step not hidden behind the DEM */
+  c->pending = 0;
+  if (st_dem) return st_dem;
+  if (job.status) return job.status;
+  c->dt_f = dt;
+  if ((st = read_particles(c))) return st;
+  /* the reaction of this interval goes to the next fluid step; gu is the fluid velocity at its start */
+  if ((st = granula_grid_get(c->g, GRANULA_G_VELOCITY, c->gu))) return st;
+  reaction(c, &c->w[c->cur], dt, c->fsrc, c->fbeta);
+  c->pending = 1;
+  c->cur ^= 1;
+  if ((st = build_porosity(c))) return st;
+  if ((st = gather_forces(c))) return st;
+  save_start(c);
+  c->t_couple += wall() - t2;
+  return GRANULA_OK;
+}
+
+int granula_coupler_step(granula_coupler *c, int64_t ncfd_steps) {
+  if (!c) return GRANULA_E_INVALID;
+  if (ncfd_steps < 0) return granula__error(c->ctx, GRANULA_E_INVALID, "granula_coupler_step: %lld steps", (long long)ncfd_steps);
+  if (c->mode == GRANULA_COUPLE_CONCURRENT && granula__threads(c->ctx) > 1)
+    return granula__error(c->ctx, GRANULA_E_STATE,
+                          "granula_coupler_step: concurrent mode needs a one-thread context (%d threads): the DEM and "
+                          "the fluid thread must not share a thread pool",
+                          granula__threads(c->ctx));
+  int st;
+  /* refresh: the host may have changed particles, materials or grid fields since the last call */
+  if ((st = granula_coupler_update(c))) return st;
+  for (int64_t s = 0; s < ncfd_steps; s++) {
+    st = c->mode == GRANULA_COUPLE_CONCURRENT ? exchange_concurrent(c) : exchange_sequential(c);
+    if (st) {
+      c->ready = 0;
+      return st;
+    }
+    c->exchanges++;
+    c->time += c->dt_f;
+  }
+  double cour = 0;
+  if (granula_grid_measure(c->g, GRANULA_GM_COURANT, &cour) == GRANULA_OK) c->d_courant = cour;
+  return GRANULA_OK;
+}
+
+int granula_coupler_diagnostics(const granula_coupler *c, int quantity, double *out) {
+  if (!c) return GRANULA_E_INVALID;
+  if (!out) return granula__error(c->ctx, GRANULA_E_INVALID, "granula_coupler_diagnostics: out is NULL");
+  if (!c->ready && quantity != GRANULA_CDIAG_EXCHANGES && quantity != GRANULA_CDIAG_TIME &&
+      quantity != GRANULA_CDIAG_TIMING)
+    return granula__error(c->ctx, GRANULA_E_STATE,
+                          "granula_coupler_diagnostics: nothing computed yet (call granula_coupler_update or _step)");
+  switch (quantity) {
+  case GRANULA_CDIAG_COURANT:
+    return granula_grid_measure(c->g, GRANULA_GM_COURANT, out);
+  case GRANULA_CDIAG_RESPONSE_RATIO:
+    out[0] = c->dt_f > 0 && isfinite(c->d_min_tau) ? c->dt_f / c->d_min_tau : 0.0;
+    return GRANULA_OK;
+  case GRANULA_CDIAG_STOKES_RANGE:
+    out[0] = isfinite(c->d_st[0]) ? c->d_st[0] : 0.0;
+    out[1] = c->d_st[1];
+    return GRANULA_OK;
+  case GRANULA_CDIAG_VOLUME_RATIO:
+    out[0] = isfinite(c->d_vratio) ? c->d_vratio : 0.0;
+    return GRANULA_OK;
+  case GRANULA_CDIAG_POROSITY_RANGE:
+    out[0] = c->d_por[0], out[1] = c->d_por[1];
+    return GRANULA_OK;
+  case GRANULA_CDIAG_SOLID_VOLUME:
+    out[0] = c->d_solid[0], out[1] = c->d_solid[1];
+    return GRANULA_OK;
+  case GRANULA_CDIAG_REYNOLDS_RANGE:
+    out[0] = isfinite(c->d_re[0]) ? c->d_re[0] : 0.0;
+    out[1] = c->d_re[1];
+    return GRANULA_OK;
+  case GRANULA_CDIAG_EXCHANGES:
+    out[0] = (double)c->exchanges;
+    return GRANULA_OK;
+  case GRANULA_CDIAG_TIME:
+    out[0] = c->time;
+    return GRANULA_OK;
+  case GRANULA_CDIAG_TIMING:
+    out[0] = c->t_dem, out[1] = c->t_fluid, out[2] = c->t_couple;
+    return GRANULA_OK;
+  case GRANULA_CDIAG_MIN_RESPONSE_TIME:
+    out[0] = isfinite(c->d_min_tau) ? c->d_min_tau : 0.0;
+    return GRANULA_OK;
+  default:
+    return granula__error(c->ctx, GRANULA_E_INVALID, "granula_coupler_diagnostics: unknown quantity %d", quantity);
+  }
+}

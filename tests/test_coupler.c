@@ -1,0 +1,403 @@
+/* The coupler handle against the real particle and grid engines:
+ * single-sphere settling against the ODE of Zhao thesis Eq. 6.20, the fixed
+ * porous bed of Ch. 6.1 (sample A) against the closed-form permeability of
+ * each drag law, momentum conservation, the alpha = 1000 coarse-grained
+ * parcel at a DEM step far above its drag relaxation time, sequential vs
+ * concurrent, error paths and allocation failures. */
+#include "check_util.h"
+
+#include <stdio.h>
+#include <string.h>
+
+#define PI 3.14159265358979323846
+
+static const double RHO = 1000.0, MU = 1e-3, G = 9.81;
+
+typedef struct {
+  granula_ctx *ctx;
+  granula_particles *ps;
+  granula_grid *g;
+  granula_coupler *c;
+  int mat;
+} scene;
+
+static void scene_free(scene *s) {
+  granula_coupler_destroy(s->c);
+  granula_grid_destroy(s->g);
+  granula_particles_destroy(s->ps);
+  ck_assert_int_eq(granula_ctx_destroy(s->ctx), GRANULA_OK);
+}
+
+/* particles with one material (density rho_s, stiffness kn), gravity -z; grid with water */
+static void scene_make(scene *s, const int64_t n[3], const double lo[3], const double hi[3], double rho_s, double kn,
+                       double dt, const int periodic[3], double gz) {
+  memset(s, 0, sizeof *s);
+  s->ctx = gr_ctx();
+  granula_ctx *ctx = s->ctx;
+  GR_OK(ctx, granula_particles_create(ctx, &s->ps));
+  GR_OK(ctx, granula_particles_add_material(s->ps, &s->mat));
+  GR_OK(ctx, granula_particles_set_material(s->ps, s->mat, GRANULA_MAT_DENSITY, rho_s));
+  GR_OK(ctx, granula_particles_set_material(s->ps, s->mat, GRANULA_MAT_KN, kn));
+  GR_OK(ctx, granula_particles_set_material(s->ps, s->mat, GRANULA_MAT_KS, 0.9 * kn));
+  GR_OK(ctx, granula_particles_set_timestep(s->ps, dt));
+  double g3[3] = {0, 0, gz};
+  GR_OK(ctx, granula_particles_set_gravity(s->ps, g3));
+  GR_OK(ctx, granula_particles_set_box(s->ps, lo, hi, periodic));
+  GR_OK(ctx, granula_grid_create(ctx, n, lo, hi, &s->g));
+  GR_OK(ctx, granula_grid_set_fluid(s->g, RHO, MU));
+  GR_OK(ctx, granula_grid_set_gravity(s->g, g3));
+  for (int d = 0; d < 3; d++)
+    if (periodic[d]) {
+      GR_OK(ctx, granula_grid_set_bc(s->g, 2 * d, GRANULA_BC_PERIODIC, NULL));
+      GR_OK(ctx, granula_grid_set_bc(s->g, 2 * d + 1, GRANULA_BC_PERIODIC, NULL));
+    }
+  GR_OK(ctx, granula_coupler_create(ctx, s->ps, s->g, &s->c));
+  GR_OK(ctx, granula_coupler_set_fluid(s->c, RHO, MU));
+  GR_OK(ctx, granula_coupler_set_periodic(s->c, periodic));
+}
+
+/* ---------------------------------------------------------------- settling */
+
+/* Zhao thesis Eq. 6.20: dU/dt = (1 - rho_f/rho_s) g - 3 rho_f / (8 r rho_s) C_d(U) U^2, Brown-Lawler */
+static double ode_rhs(double u, double r, double rho_s) {
+  double re = RHO * 2 * r * fabs(u) / MU, cd = 0;
+  if (re > 0) granula_drag_coefficient(NULL, GRANULA_CD_BROWN_LAWLER, re, &cd);
+  return (1 - RHO / rho_s) * G - 3 * RHO / (8 * r * rho_s) * cd * u * fabs(u);
+}
+
+static double ode_velocity(double t, double r, double rho_s) {
+  const int n = 20000;
+  double u = 0, h = t / n;
+  for (int i = 0; i < n; i++) { /* RK4 */
+    double k1 = ode_rhs(u, r, rho_s), k2 = ode_rhs(u + 0.5 * h * k1, r, rho_s);
+    double k3 = ode_rhs(u + 0.5 * h * k2, r, rho_s), k4 = ode_rhs(u + h * k3, r, rho_s);
+    u += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+  }
+  return u;
+}
+
+/* Ch. 6.2.1: D = 2 mm, rho_s = 2650, water; cells of 15 mm (D_mesh / D = 7.5, cell porosity
+ * 0.9988), closed column with an open top.  Returns the worst relative error of the
+ * slip velocity against the ODE over t in [0.02, 0.25] s and the final slip. */
+static void settle(int mode, double *worst, double *final_slip) {
+  const int64_t n[3] = {3, 3, 16};
+  const double lo[3] = {0, 0, 0}, hi[3] = {0.045, 0.045, 0.24};
+  const int per[3] = {0, 0, 0};
+  scene s;
+  /* no contacts here: a soft K_n keeps the DEM's critical step above dt */
+  scene_make(&s, n, lo, hi, 2650, 10.0, 1e-5, per, -G);
+  double top[3] = {0, 0, 0};
+  GR_OK(s.ctx, granula_grid_set_bc(s.g, 5, GRANULA_BC_PRESSURE, top));
+  const double pos[3] = {0.0225, 0.0225, 0.2}, r = 1e-3;
+  GR_OK(s.ctx, granula_particles_add(s.ps, 1, pos, NULL, &r, &s.mat, NULL));
+  GR_OK(s.ctx, granula_coupler_set_substeps(s.c, 10));
+  GR_OK(s.ctx, granula_coupler_set_mode(s.c, mode));
+  *worst = 0;
+  double t = 0;
+  for (int k = 1; k <= 25; k++) {
+    GR_OK(s.ctx, granula_coupler_step(s.c, 100)); /* 0.01 s */
+    t += 0.01;
+    double v[3], uf[3];
+    GR_OK(s.ctx, granula_particles_get(s.ps, GRANULA_P_VELOCITY, 0, 1, v));
+    GR_OK(s.ctx, granula_particles_get(s.ps, GRANULA_P_DRAG_VELOCITY, 0, 1, uf));
+    double slip = uf[2] - v[2], ref = ode_velocity(t, r, 2650);
+    if (t >= 0.02 - 1e-12) *worst = fmax(*worst, gr_reldiff(slip, ref));
+    *final_slip = slip;
+  }
+  double tc;
+  GR_OK(s.ctx, granula_coupler_diagnostics(s.c, GRANULA_CDIAG_TIME, &tc));
+  ck_assert_double_eq_tol(tc, 0.25, 1e-9);
+  scene_free(&s);
+}
+
+START_TEST(single_sphere_settling) {
+  double worst, slip;
+  settle(GRANULA_COUPLE_SEQUENTIAL, &worst, &slip);
+  fprintf(stderr, "settling (sequential): slip %.5f m/s at 0.25 s (ODE terminal 0.2815), worst history error %.3g\n",
+          slip, worst);
+  /* tolerance 1% (the issue's): the ODE has no voidage factor (n = 0.9988 here costs 0.2%),
+   * and the drag coefficient is held over each 1e-4 s exchange */
+  ck_assert_msg(gr_reldiff(slip, 0.2815) < 0.01, "terminal slip %g", slip);
+  ck_assert_msg(worst < 0.02, "history error %g", worst);
+}
+END_TEST
+
+START_TEST(single_sphere_settling_concurrent) {
+  double worst_s, slip_s, worst_c, slip_c;
+  settle(GRANULA_COUPLE_SEQUENTIAL, &worst_s, &slip_s);
+  settle(GRANULA_COUPLE_CONCURRENT, &worst_c, &slip_c);
+  fprintf(stderr, "settling (concurrent): slip %.5f m/s, worst history error %.3g; vs sequential %.2e\n", slip_c,
+          worst_c, gr_reldiff(slip_c, slip_s));
+  /* the lag of one exchange (1e-4 s) against a response time of ~0.03 s: below 1% */
+  ck_assert_msg(gr_reldiff(slip_c, slip_s) < 0.01, "concurrent %g sequential %g", slip_c, slip_s);
+  ck_assert_msg(gr_reldiff(slip_c, 0.2815) < 0.01, "terminal slip %g", slip_c);
+}
+END_TEST
+
+/* ---------------------------------------------------------------- fixed bed */
+
+/* Sample A of Ch. 6.1 on a simple cubic lattice (D = 2 mm, n = 0.64: spacing
+ * D (pi / (6 * 0.36))^(1/3)), two lattice spacings per cell so that the
+ * overlap porosity is uniform; fixed spheres, lateral periodic, pressure
+ * drop top to bottom at Re ~ 1e-3 (Darcy).  k = n u / i, i = dp / (rho g H). */
+static double bed_permeability(int drag, double *nmean) {
+  const double D = 2e-3, a = D * cbrt(PI / (6 * 0.36)), h = 2 * a;
+  const int64_t n[3] = {2, 2, 6};
+  const double lo[3] = {0, 0, 0}, hi[3] = {2 * h, 2 * h, 6 * h};
+  const int per[3] = {1, 1, 0};
+  scene s;
+  /* fixed spheres: the DEM step only sets the exchange interval (3e-3 s); the fluid relaxes to
+   * Darcy flow on rho n / beta = 0.076 s (0.18 s with the n^2 weaker Di Felice 1994 drag),
+   * so 1.8 s leaves below e^-10 of the transient */
+  scene_make(&s, n, lo, hi, 2650, 1e-3, 1e-4, per, 0.0);
+  const int m = 4;
+  double pos[3 * 4 * 4 * 12], rad[4 * 4 * 12];
+  int mats[4 * 4 * 12];
+  int np = 0;
+  for (int k = 0; k < 3 * m; k++)
+    for (int j = 0; j < m; j++)
+      for (int i = 0; i < m; i++) {
+        pos[3 * np] = (i + 0.5) * a, pos[3 * np + 1] = (j + 0.5) * a, pos[3 * np + 2] = (k + 0.5) * a;
+        rad[np] = D / 2, mats[np] = s.mat, np++;
+      }
+  int64_t ids[4 * 4 * 12];
+  GR_OK(s.ctx, granula_particles_add(s.ps, (size_t)np, pos, NULL, rad, mats, ids));
+  GR_OK(s.ctx, granula_particles_set_fixed(s.ps, (size_t)np, ids, 1));
+  const double H = 6 * h, i_grad = 1e-6, dp = RHO * G * H * i_grad;
+  double pin[3] = {dp, 0, 0}, pout[3] = {0, 0, 0};
+  GR_OK(s.ctx, granula_grid_set_bc(s.g, 5, GRANULA_BC_PRESSURE, pin));
+  GR_OK(s.ctx, granula_grid_set_bc(s.g, 4, GRANULA_BC_PRESSURE, pout));
+  GR_OK(s.ctx, granula_coupler_set_drag(s.c, drag));
+  GR_OK(s.ctx, granula_coupler_set_substeps(s.c, 30));
+  GR_OK(s.ctx, granula_coupler_step(s.c, 600));
+  double por[2];
+  GR_OK(s.ctx, granula_coupler_diagnostics(s.c, GRANULA_CDIAG_POROSITY_RANGE, por));
+  ck_assert_double_eq_tol(por[0], por[1], 1e-12); /* uniform */
+  *nmean = por[0];
+  double u[3 * 24];
+  GR_OK(s.ctx, granula_grid_get(s.g, GRANULA_G_VELOCITY, u));
+  double uz = 0;
+  for (int c = 0; c < 24; c++) uz += u[3 * c + 2] / 24;
+  scene_free(&s);
+  return -por[0] * uz / i_grad; /* flow is downward */
+}
+
+START_TEST(fixed_bed_permeability_sample_a) {
+  double n1, n2, n3;
+  double k1 = bed_permeability(GRANULA_DRAG_DIFELICE_THESIS, &n1);
+  double k2 = bed_permeability(GRANULA_DRAG_DIFELICE, &n2);
+  double k3 = bed_permeability(GRANULA_DRAG_ERGUN_WENYU, &n3);
+  const double D = 2e-3, n = n1;
+  double ka = D * D * pow(n, 5.7) * RHO * G / (18 * MU * (1 - n));  /* Eq. 6.11 */
+  double kc = D * D * n * n * n * RHO * G / (150 * MU * (1 - n) * (1 - n)); /* Eq. 6.2, ERRATA 12 */
+  fprintf(stderr, "fixed bed n = %.4f: k thesis-DiFelice %.4f (analytic %.4f, thesis sim 0.48), DiFelice-1994 %.4f "
+                  "(analytic %.4f), Ergun %.4f (Kozeny-Carman %.4f)\n",
+          n, k1, ka, k2, ka / (n * n), k3, kc);
+  /* tolerance 1%: Re ~ 8e-4 makes phi - 1 ~ 1e-3, and the discrete Darcy balance is exact
+   * for uniform porosity up to the fluid solver's tolerance */
+  ck_assert_double_eq_tol(n, 0.64, 1e-3);
+  ck_assert_msg(gr_reldiff(k1, ka) < 0.01, "k1 %g", k1);
+  ck_assert_msg(gr_reldiff(k1, 0.48) < 0.015, "k1 %g vs thesis 0.48", k1);
+  ck_assert_msg(gr_reldiff(k2, ka / (n * n)) < 0.01, "k2 %g", k2);
+  ck_assert_msg(gr_reldiff(k3, kc) < 0.01, "k3 %g", k3);
+}
+END_TEST
+
+/* ---------------------------------------------------------------- momentum */
+
+START_TEST(momentum_conservation) {
+  /* fully periodic box, no gravity: particles launched through fluid at rest.  Fluid plus
+   * particle momentum must stay constant (no external force).  The drag impulse the DEM
+   * applied is handed to the fluid exactly; the only defect is the implicit stabilisation
+   * beta (u_old - u_new) of each fluid step, tiny when the fluid responds slowly. */
+  const int64_t n[3] = {4, 4, 4};
+  const double lo[3] = {0, 0, 0}, hi[3] = {0.02, 0.02, 0.02};
+  const int per[3] = {1, 1, 1};
+  scene s;
+  scene_make(&s, n, lo, hi, 2650, 1e3, 1e-5, per, 0.0);
+  double pos[3 * 8], vel[3 * 8], rad[8];
+  int mats[8];
+  for (int p = 0; p < 8; p++) {
+    pos[3 * p] = 0.0025 + 0.005 * (p & 1) * 2 + 0.001 * p;
+    pos[3 * p + 1] = 0.0025 + 0.01 * ((p >> 1) & 1);
+    pos[3 * p + 2] = 0.0025 + 0.01 * ((p >> 2) & 1);
+    vel[3 * p] = 0.05 * (1 + p % 3), vel[3 * p + 1] = -0.02 * (p % 2), vel[3 * p + 2] = 0.03;
+    rad[p] = 1e-3, mats[p] = s.mat;
+  }
+  GR_OK(s.ctx, granula_particles_add(s.ps, 8, pos, vel, rad, mats, NULL));
+  GR_OK(s.ctx, granula_coupler_set_substeps(s.c, 10));
+  double p0[3], f0[3];
+  GR_OK(s.ctx, granula_particles_measure(s.ps, GRANULA_M_MOMENTUM, p0));
+  GR_OK(s.ctx, granula_grid_measure(s.g, GRANULA_GM_MOMENTUM, f0));
+  double P0 = sqrt(p0[0] * p0[0] + p0[1] * p0[1] + p0[2] * p0[2]);
+  double worst = 0;
+  for (int k = 0; k < 10; k++) {
+    GR_OK(s.ctx, granula_coupler_step(s.c, 20));
+    double p1[3], f1[3];
+    GR_OK(s.ctx, granula_particles_measure(s.ps, GRANULA_M_MOMENTUM, p1));
+    GR_OK(s.ctx, granula_grid_measure(s.g, GRANULA_GM_MOMENTUM, f1));
+    for (int d = 0; d < 3; d++) worst = fmax(worst, fabs(p1[d] + f1[d] - p0[d] - f0[d]) / P0);
+    if (k == 9) {
+      double pp = sqrt(p1[0] * p1[0] + p1[1] * p1[1] + p1[2] * p1[2]);
+      fprintf(stderr, "momentum: particles kept %.3f of theirs, worst total drift %.3g of P0\n", pp / P0, worst);
+      ck_assert(pp < 0.9 * P0); /* the exchange really happened */
+    }
+  }
+  ck_assert_msg(worst < 1e-3, "momentum drift %g of the initial momentum", worst);
+  scene_free(&s);
+}
+END_TEST
+
+/* ---------------------------------------------------------------- coarse graining */
+
+START_TEST(coarse_grained_alpha_1000_stable) {
+  /* a parcel of D = 2 mm with alpha = 1000 stands for 1e9 grains of d = 2 um: its drag
+   * relaxation time is tau = rho_s d^2 / (18 mu) = 5.9e-7 s.  The DEM runs at 1e-5 s, 17
+   * times tau (an explicit drag update is unstable above 2 tau); the exact relaxation must
+   * stay stable and give the Stokes velocity of the real grains, g d^2 (rho_s - rho_f)/(18 mu). */
+  const int64_t n[3] = {3, 3, 6};
+  const double lo[3] = {0, 0, 0}, hi[3] = {0.03, 0.03, 0.06};
+  const int per[3] = {0, 0, 0};
+  scene s;
+  scene_make(&s, n, lo, hi, 2650, 10.0, 1e-5, per, -G);
+  double top[3] = {0, 0, 0};
+  GR_OK(s.ctx, granula_grid_set_bc(s.g, 5, GRANULA_BC_PRESSURE, top));
+  GR_OK(s.ctx, granula_particles_set_material(s.ps, s.mat, GRANULA_MAT_CG_FACTOR, 1000.0));
+  const double pos[3] = {0.015, 0.015, 0.03}, r = 1e-3, v0[3] = {0, 0, -0.1};
+  GR_OK(s.ctx, granula_particles_add(s.ps, 1, pos, v0, &r, &s.mat, NULL));
+  GR_OK(s.ctx, granula_coupler_set_substeps(s.c, 10));
+  GR_OK(s.ctx, granula_coupler_step(s.c, 50));
+  /* the slip against the drag velocity the DEM used during the last interval (the fluid
+   * around a parcel of 1e9 grains is itself accelerated, so the velocity gathered after the
+   * fluid step is a different one) */
+  double v[3], uf[3], tau, ratio;
+  GR_OK(s.ctx, granula_particles_get(s.ps, GRANULA_P_DRAG_VELOCITY, 0, 1, uf));
+  GR_OK(s.ctx, granula_coupler_step(s.c, 1));
+  GR_OK(s.ctx, granula_particles_get(s.ps, GRANULA_P_VELOCITY, 0, 1, v));
+  GR_OK(s.ctx, granula_coupler_diagnostics(s.c, GRANULA_CDIAG_MIN_RESPONSE_TIME, &tau));
+  GR_OK(s.ctx, granula_coupler_diagnostics(s.c, GRANULA_CDIAG_RESPONSE_RATIO, &ratio));
+  const double d = 2e-6, vs = G * d * d * (2650 - RHO) / (18 * MU);
+  double slip = uf[2] - v[2];
+  fprintf(stderr, "alpha = 1000: tau = %.3g s (Stokes %.3g), dt_f / tau = %.3g, slip %.4g m/s (Stokes %.4g)\n", tau,
+          2650 * d * d / (18 * MU), ratio, slip, vs);
+  /* tau is shortened by the voidage factor n^3.7 of the parcel's cells (n ~ 0.997): 2% */
+  ck_assert_msg(gr_reldiff(tau, 2650 * d * d / (18 * MU)) < 0.02, "tau %g", tau);
+  ck_assert(ratio > 100);
+  /* tolerance 2%: the same voidage factor, and the buoyancy of the disturbed pressure field */
+  ck_assert_msg(gr_reldiff(slip, vs) < 0.02, "slip %g vs %g", slip, vs);
+  scene_free(&s);
+}
+END_TEST
+
+/* ---------------------------------------------------------------- API */
+
+START_TEST(api_errors_and_diagnostics) {
+  const int64_t n[3] = {4, 4, 4};
+  const double lo[3] = {0, 0, 0}, hi[3] = {0.04, 0.04, 0.04};
+  const int per[3] = {1, 0, 0};
+  scene s;
+  scene_make(&s, n, lo, hi, 2650, 1e3, 1e-5, per, -G);
+  granula_coupler *c2 = (granula_coupler *)1;
+  ck_assert_int_eq(granula_coupler_create(s.ctx, NULL, s.g, &c2), GRANULA_E_INVALID);
+  ck_assert_ptr_null(c2);
+  ck_assert_int_eq(granula_coupler_set_drag(s.c, 0), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_coupler_set_cd(s.c, 7), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_coupler_set_porosity(s.c, 3, 0, 0.1), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_coupler_set_porosity(s.c, 1, -1, 0.1), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_coupler_set_porosity(s.c, 1, 0, 1.0), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_coupler_set_substeps(s.c, 0), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_coupler_set_mode(s.c, 5), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_coupler_set_fluid(s.c, -1, 1e-3), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_coupler_step(s.c, -1), GRANULA_E_INVALID);
+  double out[2];
+  ck_assert_int_eq(granula_coupler_diagnostics(s.c, GRANULA_CDIAG_POROSITY_RANGE, out), GRANULA_E_STATE);
+  /* particles crossing the periodic x faces and sticking out of the bounded ones */
+  double pos[6] = {0.0395, 0.02, 0.02, 0.02, 0.0395, 0.001}, rad[2] = {3e-3, 2.5e-3};
+  int mats[2] = {s.mat, s.mat};
+  GR_OK(s.ctx, granula_particles_add(s.ps, 2, pos, NULL, rad, mats, NULL));
+  GR_OK(s.ctx, granula_coupler_update(s.c));
+  ck_assert_int_eq(granula_coupler_diagnostics(s.c, 99, out), GRANULA_E_INVALID);
+  GR_OK(s.ctx, granula_coupler_diagnostics(s.c, GRANULA_CDIAG_SOLID_VOLUME, out));
+  ck_assert_double_eq_tol(out[0], out[1], 1e-12 * out[1]);
+  ck_assert_double_eq_tol(out[1], 4.0 / 3.0 * PI * (27e-9 + 15.625e-9), 1e-20);
+  GR_OK(s.ctx, granula_coupler_diagnostics(s.c, GRANULA_CDIAG_VOLUME_RATIO, out));
+  ck_assert_double_eq_tol(out[0], 1e-6 / (4.0 / 3.0 * PI * 27e-9), 1e-9);
+  GR_OK(s.ctx, granula_coupler_diagnostics(s.c, GRANULA_CDIAG_POROSITY_RANGE, out));
+  ck_assert(out[0] > 0.05 && out[0] < 1 && out[1] == 1.0);
+  /* concurrent mode refuses a context with a thread pool */
+  GR_OK(s.ctx, granula_ctx_set_threads(s.ctx, 2));
+  GR_OK(s.ctx, granula_coupler_set_mode(s.c, GRANULA_COUPLE_CONCURRENT));
+  ck_assert_int_eq(granula_coupler_step(s.c, 1), GRANULA_E_STATE);
+  /* destroying the coupler hands the particles back without fluid forces */
+  GR_OK(s.ctx, granula_coupler_destroy(s.c));
+  s.c = NULL;
+  double cc[2];
+  GR_OK(s.ctx, granula_particles_get(s.ps, GRANULA_P_DRAG_COEFF, 0, 2, cc));
+  ck_assert(cc[0] == 0 && cc[1] == 0);
+  scene_free(&s);
+}
+END_TEST
+
+START_TEST(coupler_nomem) {
+  /* every allocation failure in create/update/step gives GRANULA_E_NOMEM, leaks nothing and
+   * leaves the handles usable */
+  for (long k = 0; k < 400; k++) {
+    gr_fail_alloc fa = {-1, 0, 0};
+    granula_ctx *ctx = NULL;
+    ck_assert_int_eq(granula_ctx_create(gr_fail_alloc_fn, &fa, &ctx), GRANULA_OK);
+    granula_particles *ps;
+    granula_grid *g;
+    int mat;
+    const int64_t n[3] = {3, 3, 3};
+    const double lo[3] = {0, 0, 0}, hi[3] = {0.03, 0.03, 0.03};
+    GR_OK(ctx, granula_particles_create(ctx, &ps));
+    GR_OK(ctx, granula_particles_add_material(ps, &mat));
+    GR_OK(ctx, granula_particles_set_material(ps, mat, GRANULA_MAT_KN, 10));
+    GR_OK(ctx, granula_particles_set_timestep(ps, 1e-5));
+    double pos[6] = {0.01, 0.01, 0.01, 0.02, 0.015, 0.02}, rad[2] = {2e-3, 6e-3};
+    int mats[2] = {mat, mat};
+    GR_OK(ctx, granula_particles_add(ps, 2, pos, NULL, rad, mats, NULL));
+    GR_OK(ctx, granula_grid_create(ctx, n, lo, hi, &g));
+    double top[3] = {0, 0, 0};
+    GR_OK(ctx, granula_grid_set_bc(g, 5, GRANULA_BC_PRESSURE, top));
+    fa.budget = fa.count + k;
+    granula_coupler *c = NULL;
+    int st = granula_coupler_create(ctx, ps, g, &c);
+    if (st == GRANULA_OK) {
+      granula_coupler_set_substeps(c, 2);
+      st = granula_coupler_step(c, 2);
+    }
+    ck_assert_msg(st == GRANULA_OK || st == GRANULA_E_NOMEM, "k = %ld: %s", k, granula_status_name(st));
+    fa.budget = -1;
+    if (c) { /* still usable */
+      GR_OK(ctx, granula_coupler_step(c, 1));
+      GR_OK(ctx, granula_coupler_destroy(c));
+    }
+    GR_OK(ctx, granula_grid_destroy(g));
+    GR_OK(ctx, granula_particles_destroy(ps));
+    GR_OK(ctx, granula_ctx_destroy(ctx));
+    ck_assert_int_eq(fa.live, 0);
+    if (st == GRANULA_OK) return;
+  }
+  ck_abort_msg("never succeeded");
+}
+END_TEST
+
+Suite *granula_suite_coupler(void);
+Suite *granula_suite_coupler(void) {
+  Suite *s = suite_create("coupler");
+  TCase *tc = tcase_create("physics");
+  tcase_set_timeout(tc, 300);
+  tcase_add_test(tc, single_sphere_settling);
+  tcase_add_test(tc, single_sphere_settling_concurrent);
+  tcase_add_test(tc, fixed_bed_permeability_sample_a);
+  tcase_add_test(tc, momentum_conservation);
+  tcase_add_test(tc, coarse_grained_alpha_1000_stable);
+  suite_add_tcase(s, tc);
+  TCase *ta = tcase_create("api");
+  tcase_set_timeout(ta, 120);
+  tcase_add_test(ta, api_errors_and_diagnostics);
+  tcase_add_test(ta, coupler_nomem);
+  suite_add_tcase(s, ta);
+  return s;
+}
