@@ -203,6 +203,106 @@ START_TEST(fixed_bed_permeability_sample_a) {
 }
 END_TEST
 
+/* dense bed, n = 0.36: FCC lattice (4 spheres per cube of side D (4 pi / (6 * 0.64))^(1/3),
+ * nearest neighbours 1.14 D apart), one cube per cell, uniform overlap porosity */
+static double fcc_permeability(int drag, double *nout) {
+  const double D = 2e-3, a = D * cbrt(4 * PI / (6 * 0.64));
+  const int64_t n[3] = {2, 2, 6};
+  const double lo[3] = {0, 0, 0}, hi[3] = {2 * a, 2 * a, 6 * a};
+  const int per[3] = {1, 1, 0};
+  const double basis[4][3] = {{0.25, 0.25, 0.25}, {0.75, 0.75, 0.25}, {0.75, 0.25, 0.75}, {0.25, 0.75, 0.75}};
+  scene s;
+  scene_make(&s, n, lo, hi, 2650, 1e-3, 1e-4, per, 0.0);
+  double pos[3 * 96], rad[96];
+  int mats[96], np = 0;
+  int64_t ids[96];
+  for (int k = 0; k < 6; k++)
+    for (int j = 0; j < 2; j++)
+      for (int i = 0; i < 2; i++)
+        for (int b = 0; b < 4; b++) {
+          pos[3 * np] = (i + basis[b][0]) * a, pos[3 * np + 1] = (j + basis[b][1]) * a;
+          pos[3 * np + 2] = (k + basis[b][2]) * a, rad[np] = D / 2, mats[np] = s.mat, np++;
+        }
+  GR_OK(s.ctx, granula_particles_add(s.ps, (size_t)np, pos, NULL, rad, mats, ids));
+  GR_OK(s.ctx, granula_particles_set_fixed(s.ps, (size_t)np, ids, 1));
+  const double H = 6 * a, i_grad = 1e-6, dp = RHO * G * H * i_grad;
+  double pin[3] = {dp, 0, 0}, pout[3] = {0, 0, 0};
+  GR_OK(s.ctx, granula_grid_set_bc(s.g, 5, GRANULA_BC_PRESSURE, pin));
+  GR_OK(s.ctx, granula_grid_set_bc(s.g, 4, GRANULA_BC_PRESSURE, pout));
+  GR_OK(s.ctx, granula_coupler_set_drag(s.c, drag));
+  /* rho n / beta is 4e-3 s (Ergun) here: 0.3 s is far past the transient */
+  GR_OK(s.ctx, granula_coupler_set_substeps(s.c, 10));
+  GR_OK(s.ctx, granula_coupler_step(s.c, 300));
+  double por[2], u[3 * 24], uz = 0;
+  GR_OK(s.ctx, granula_coupler_diagnostics(s.c, GRANULA_CDIAG_POROSITY_RANGE, por));
+  ck_assert_double_eq_tol(por[0], por[1], 1e-12);
+  *nout = por[0];
+  GR_OK(s.ctx, granula_grid_get(s.g, GRANULA_G_VELOCITY, u));
+  for (int c = 0; c < 24; c++) uz += u[3 * c + 2] / 24;
+  scene_free(&s);
+  return -por[0] * uz / i_grad;
+}
+
+START_TEST(dense_bed_n036) {
+  double n, n2;
+  double ke = fcc_permeability(GRANULA_DRAG_ERGUN_WENYU, &n);
+  double kd = fcc_permeability(GRANULA_DRAG_DIFELICE_THESIS, &n2);
+  const double D = 2e-3;
+  double kc = D * D * n * n * n * RHO * G / (150 * MU * (1 - n) * (1 - n));
+  double ka = D * D * pow(n, 5.7) * RHO * G / (18 * MU * (1 - n));
+  fprintf(stderr, "dense bed n = %.4f: Ergun %.5f (Kozeny-Carman %.5f), thesis Di Felice %.5f (Eq. 6.11 %.5f)\n", n,
+          ke, kc, kd, ka);
+  ck_assert_double_eq_tol(n, 0.36, 1e-3);
+  /* tolerance 1% as for sample A */
+  ck_assert_msg(gr_reldiff(ke, kc) < 0.01, "Ergun %g vs %g", ke, kc);
+  ck_assert_msg(gr_reldiff(kd, ka) < 0.01, "Di Felice %g vs %g", kd, ka);
+}
+END_TEST
+
+/* a particle larger than a cell (D = 3 h) settling: without smoothing its own cells are nearly
+ * solid and the voidage factor inflates its drag; smoothing over 3 D spreads the volume,
+ * conserves it exactly, and brings the settling velocity back toward the isolated sphere's. */
+static double big_settle(double smoothing, double *nmin, double *solid_err) {
+  const int64_t n[3] = {8, 8, 24};
+  const double h = 1e-3, lo[3] = {0, 0, 0}, hi[3] = {8 * h, 8 * h, 24 * h};
+  const int per[3] = {1, 1, 0};
+  scene s;
+  scene_make(&s, n, lo, hi, 2650, 10.0, 1e-5, per, -G);
+  double top[3] = {0, 0, 0};
+  GR_OK(s.ctx, granula_grid_set_bc(s.g, 5, GRANULA_BC_PRESSURE, top));
+  const double pos[3] = {4.3 * h, 3.8 * h, 18 * h}, r = 1.5 * h;
+  GR_OK(s.ctx, granula_particles_add(s.ps, 1, pos, NULL, &r, &s.mat, NULL));
+  GR_OK(s.ctx, granula_coupler_set_porosity(s.c, GRANULA_POROSITY_OVERLAP, smoothing, 0.05));
+  GR_OK(s.ctx, granula_coupler_set_substeps(s.c, 2));
+  GR_OK(s.ctx, granula_coupler_step(s.c, 1000)); /* 0.02 s */
+  double por[2], sv[2], v[3];
+  GR_OK(s.ctx, granula_coupler_diagnostics(s.c, GRANULA_CDIAG_POROSITY_RANGE, por));
+  GR_OK(s.ctx, granula_coupler_diagnostics(s.c, GRANULA_CDIAG_SOLID_VOLUME, sv));
+  GR_OK(s.ctx, granula_particles_get(s.ps, GRANULA_P_VELOCITY, 0, 1, v));
+  *nmin = por[0];
+  *solid_err = fabs(sv[0] - sv[1]) / sv[1];
+  scene_free(&s);
+  return -v[2];
+}
+
+START_TEST(particle_larger_than_cell) {
+  double n0, n1, e0, e1;
+  double v0 = big_settle(0.0, &n0, &e0), v1 = big_settle(4.5e-3, &n1, &e1);
+  double ode = ode_velocity(0.02, 1.5e-3, 2650);
+  fprintf(stderr, "D = 3 cells: settling speed at 0.02 s %.4f m/s (min porosity %.3f) without smoothing, %.4f (%.3f) "
+                  "with; isolated-sphere ODE %.4f\n",
+          v0, n0, v1, n1, ode);
+  ck_assert(e0 < 1e-12 && e1 < 1e-12); /* volume conserved either way */
+  ck_assert(n1 > n0 + 0.3);            /* smoothing spreads the solid */
+  ck_assert(isfinite(v0) && isfinite(v1) && v1 > v0 && v0 > 0);
+  /* with smoothing within 5% of the isolated sphere (measured 2%: the return flow in the
+   * 8 mm periodic cross-section and the voidage factor at n = 0.935 remain); without it the
+   * clamped porosity of its own cells slows it by more than 15% */
+  ck_assert_msg(gr_reldiff(v1, ode) < 0.05, "smoothed %g vs ODE %g", v1, ode);
+  ck_assert_msg(gr_reldiff(v0, ode) > 0.15, "unsmoothed %g vs ODE %g", v0, ode);
+}
+END_TEST
+
 /* ---------------------------------------------------------------- momentum */
 
 START_TEST(momentum_conservation) {
@@ -230,13 +330,20 @@ START_TEST(momentum_conservation) {
   GR_OK(s.ctx, granula_particles_measure(s.ps, GRANULA_M_MOMENTUM, p0));
   GR_OK(s.ctx, granula_grid_measure(s.g, GRANULA_GM_MOMENTUM, f0));
   double P0 = sqrt(p0[0] * p0[0] + p0[1] * p0[1] + p0[2] * p0[2]);
-  double worst = 0;
+  double worst = 0, m0, worst_mass = 0;
+  GR_OK(s.ctx, granula_coupler_update(s.c));
+  GR_OK(s.ctx, granula_grid_measure(s.g, GRANULA_GM_MASS, &m0));
   for (int k = 0; k < 10; k++) {
     GR_OK(s.ctx, granula_coupler_step(s.c, 20));
     double p1[3], f1[3];
     GR_OK(s.ctx, granula_particles_measure(s.ps, GRANULA_M_MOMENTUM, p1));
     GR_OK(s.ctx, granula_grid_measure(s.g, GRANULA_GM_MOMENTUM, f1));
     for (int d = 0; d < 3; d++) worst = fmax(worst, fabs(p1[d] + f1[d] - p0[d] - f0[d]) / P0);
+    /* fluid mass with moving porosity (particles cross cells and the periodic x faces, cells
+     * empty and refill): sum rho n V = rho (V_box - V_particles), exact since the deposit is */
+    double m1;
+    GR_OK(s.ctx, granula_grid_measure(s.g, GRANULA_GM_MASS, &m1));
+    worst_mass = fmax(worst_mass, fabs(m1 - m0) / m0);
     if (k == 9) {
       double pp = sqrt(p1[0] * p1[0] + p1[1] * p1[1] + p1[2] * p1[2]);
       fprintf(stderr, "momentum: particles kept %.3f of theirs, worst total drift %.3g of P0\n", pp / P0, worst);
@@ -244,6 +351,9 @@ START_TEST(momentum_conservation) {
     }
   }
   ck_assert_msg(worst < 1e-3, "momentum drift %g of the initial momentum", worst);
+  fprintf(stderr, "fluid mass drift %.3g relative\n", worst_mass);
+  ck_assert_msg(worst_mass < 1e-12, "fluid mass drift %g", worst_mass);
+  ck_assert_double_eq_tol(m0, RHO * (8e-6 - 8 * 4.0 / 3.0 * PI * 1e-9), 1e-12 * m0);
   scene_free(&s);
 }
 END_TEST
@@ -393,6 +503,8 @@ Suite *granula_suite_coupler(void) {
   tcase_add_test(tc, fixed_bed_permeability_sample_a);
   tcase_add_test(tc, momentum_conservation);
   tcase_add_test(tc, coarse_grained_alpha_1000_stable);
+  tcase_add_test(tc, dense_bed_n036);
+  tcase_add_test(tc, particle_larger_than_cell);
   suite_add_tcase(s, tc);
   TCase *ta = tcase_create("api");
   tcase_set_timeout(ta, 120);
