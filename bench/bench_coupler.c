@@ -116,7 +116,7 @@ static void scene_free(scene *sc) {
   granula_ctx_destroy(sc->ctx);
 }
 
-static double last_split[3];
+static double last_split[3], last_iters[2];
 
 /* ns per particle-step */
 static double run_sed(int with_fluid, int interval, int mode, int method, long dem_steps, int reps) {
@@ -141,6 +141,8 @@ static double run_sed(int with_fluid, int interval, int mode, int method, long d
       double tm[3];
       CHECK(sc.ctx, granula_coupler_diagnostics(sc.c, GRANULA_CDIAG_TIMING, tm));
       last_split[0] = tm[0], last_split[1] = tm[1], last_split[2] = tm[2];
+      CHECK(sc.ctx, granula_grid_measure(sc.g, GRANULA_GM_PRESSURE_ITERS, &last_iters[0]));
+      CHECK(sc.ctx, granula_grid_measure(sc.g, GRANULA_GM_MOMENTUM_ITERS, &last_iters[1]));
     }
     best = fmin(best, ns);
     scene_free(&sc);
@@ -215,15 +217,16 @@ int main(int argc, char **argv) {
   printf("\nsedimentation, %d spheres, 5x5x200 cells, %ld DEM steps of 1e-7 s:\n", NSED, dem_steps);
   double dem = run_sed(0, 100, 0, 0, dem_steps, reps);
   printf("  DEM alone:                        %8.1f ns/particle-step\n", dem);
-  printf("  interval  mode        porosity   ns/particle-step  overhead vs DEM   time split DEM/fluid/coupling\n");
+  printf("  interval  mode        porosity   ns/particle-step  overhead vs DEM   time split DEM/fluid/coupling"
+         "   fluid iters (p, mom)\n");
   const int ints[3] = {10, 50, 100};
   for (int i = 0; i < 3; i++)
     for (int mode = 1; mode <= 2; mode++) {
       double t = run_sed(1, ints[i], mode, GRANULA_POROSITY_OVERLAP, dem_steps, reps);
       double sum = last_split[0] + last_split[1] + last_split[2];
-      printf("  %8d  %-10s  %-9s  %16.1f  %+14.1f%%   %4.0f%% / %4.0f%% / %4.0f%%\n", ints[i],
+      printf("  %8d  %-10s  %-9s  %16.1f  %+14.1f%%   %4.0f%% / %4.0f%% / %4.0f%%          %3.0f, %3.0f\n", ints[i],
              mode == 1 ? "sequential" : "concurrent", "overlap", t, 100 * (t / dem - 1), 100 * last_split[0] / sum,
-             100 * last_split[1] / sum, 100 * last_split[2] / sum);
+             100 * last_split[1] / sum, 100 * last_split[2] / sum, last_iters[0], last_iters[1]);
     }
   double tc = run_sed(1, 100, 1, GRANULA_POROSITY_CENTROID, dem_steps, reps);
   printf("  %8d  %-10s  %-9s  %16.1f  %+14.1f%%\n", 100, "sequential", "centroid", tc, 100 * (tc / dem - 1));
