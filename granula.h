@@ -501,6 +501,9 @@ typedef struct granula_coupler granula_coupler;
 #define GRANULA_CDIAG_MIN_RESPONSE_TIME 10 /* (1) min tau_p, s */
 #define GRANULA_CDIAG_TIMING 11         /* (3) cumulative wall seconds in the DEM, in the fluid (in
                                            concurrent mode: waiting for it), in the coupling itself */
+#define GRANULA_CDIAG_PENDING_MOMENTUM 12 /* (3) concurrent mode: momentum (kg m/s) the particles gave up in
+                                             the last interval, still to be handed to the fluid by the next
+                                             fluid step (0 in sequential mode) */
 
 /* C_d(Re) of a drag-coefficient law (GRANULA_CD_*), Re > 0 and finite
  * (C_d is infinite at Re = 0).  ctx may be NULL (then no message is kept). */

@@ -305,7 +305,21 @@ END_TEST
 
 /* ---------------------------------------------------------------- momentum */
 
+static void momentum_run(int mode, double *worst_out, double *mass_out);
+
 START_TEST(momentum_conservation) {
+  double worst, mass;
+  momentum_run(GRANULA_COUPLE_SEQUENTIAL, &worst, &mass);
+  ck_assert_msg(worst < 1e-3, "momentum drift %g of the initial momentum", worst);
+  fprintf(stderr, "fluid mass drift %.3g relative\n", mass);
+  ck_assert_msg(mass < 1e-12, "fluid mass drift %g", mass);
+  /* concurrent: the same, counting the impulse still in transit to the fluid */
+  momentum_run(GRANULA_COUPLE_CONCURRENT, &worst, &mass);
+  ck_assert_msg(worst < 1e-3, "concurrent momentum drift %g of the initial momentum", worst);
+}
+END_TEST
+
+static void momentum_run(int mode, double *worst_out, double *mass_out) {
   /* fully periodic box, no gravity: particles launched through fluid at rest.  Fluid plus
    * particle momentum must stay constant (no external force).  The drag impulse the DEM
    * applied is handed to the fluid exactly; the only defect is the implicit stabilisation
@@ -326,6 +340,7 @@ START_TEST(momentum_conservation) {
   }
   GR_OK(s.ctx, granula_particles_add(s.ps, 8, pos, vel, rad, mats, NULL));
   GR_OK(s.ctx, granula_coupler_set_substeps(s.c, 10));
+  GR_OK(s.ctx, granula_coupler_set_mode(s.c, mode));
   double p0[3], f0[3];
   GR_OK(s.ctx, granula_particles_measure(s.ps, GRANULA_M_MOMENTUM, p0));
   GR_OK(s.ctx, granula_grid_measure(s.g, GRANULA_GM_MOMENTUM, f0));
@@ -335,10 +350,11 @@ START_TEST(momentum_conservation) {
   GR_OK(s.ctx, granula_grid_measure(s.g, GRANULA_GM_MASS, &m0));
   for (int k = 0; k < 10; k++) {
     GR_OK(s.ctx, granula_coupler_step(s.c, 20));
-    double p1[3], f1[3];
+    double p1[3], f1[3], pend[3];
     GR_OK(s.ctx, granula_particles_measure(s.ps, GRANULA_M_MOMENTUM, p1));
     GR_OK(s.ctx, granula_grid_measure(s.g, GRANULA_GM_MOMENTUM, f1));
-    for (int d = 0; d < 3; d++) worst = fmax(worst, fabs(p1[d] + f1[d] - p0[d] - f0[d]) / P0);
+    GR_OK(s.ctx, granula_coupler_diagnostics(s.c, GRANULA_CDIAG_PENDING_MOMENTUM, pend));
+    for (int d = 0; d < 3; d++) worst = fmax(worst, fabs(p1[d] + f1[d] + pend[d] - p0[d] - f0[d]) / P0);
     /* fluid mass with moving porosity (particles cross cells and the periodic x faces, cells
      * empty and refill): sum rho n V = rho (V_box - V_particles), exact since the deposit is */
     double m1;
@@ -346,17 +362,16 @@ START_TEST(momentum_conservation) {
     worst_mass = fmax(worst_mass, fabs(m1 - m0) / m0);
     if (k == 9) {
       double pp = sqrt(p1[0] * p1[0] + p1[1] * p1[1] + p1[2] * p1[2]);
-      fprintf(stderr, "momentum: particles kept %.3f of theirs, worst total drift %.3g of P0\n", pp / P0, worst);
+      fprintf(stderr, "momentum (%s): particles kept %.3f of theirs, worst total drift %.3g of P0\n",
+              mode == GRANULA_COUPLE_SEQUENTIAL ? "sequential" : "concurrent", pp / P0, worst);
       ck_assert(pp < 0.9 * P0); /* the exchange really happened */
     }
   }
-  ck_assert_msg(worst < 1e-3, "momentum drift %g of the initial momentum", worst);
-  fprintf(stderr, "fluid mass drift %.3g relative\n", worst_mass);
-  ck_assert_msg(worst_mass < 1e-12, "fluid mass drift %g", worst_mass);
   ck_assert_double_eq_tol(m0, RHO * (8e-6 - 8 * 4.0 / 3.0 * PI * 1e-9), 1e-12 * m0);
+  *worst_out = worst;
+  *mass_out = worst_mass;
   scene_free(&s);
 }
-END_TEST
 
 /* ---------------------------------------------------------------- coarse graining */
 

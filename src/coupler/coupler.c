@@ -72,6 +72,7 @@ struct granula_coupler {
   /* diagnostics of the last gather */
   double d_min_tau, d_st[2], d_re[2], d_vratio, d_por[2], d_solid[2], d_courant;
   double t_dem, t_fluid, t_couple; /* cumulative wall seconds */
+  double last_imp[3];              /* momentum the last reaction gives the fluid (-sum of drag impulses) */
 };
 
 static double wall(void) {
@@ -223,6 +224,7 @@ static void reaction(granula_coupler *c, const granula__weights *w, double dt, d
   memset(src, 0, (size_t)c->ncells * 3 * sizeof *src);
   memset(beta, 0, (size_t)c->ncells * sizeof *beta);
   const double iv = 1.0 / c->vcell;
+  double imp[3] = {0, 0, 0};
   int64_t j = 0; /* rank at the end of the interval (ids ascending in both lists) */
   for (int64_t i = 0; i < c->np0; i++) {
     while (j < c->np && c->ids[j] < c->ids0[i]) j++;
@@ -241,6 +243,7 @@ static void reaction(granula_coupler *c, const granula__weights *w, double dt, d
     } else {
       continue; /* removed during the interval (left the box): its impulse left with it */
     }
+    for (int d = 0; d < 3; d++) imp[d] += cc * (vbar[d] - c->up0[3 * i + d]) * dt;
     for (int64_t q = w->off[i]; q < w->off[i + 1]; q++) {
       const double wc = w->w[q] * cc * iv;
       const int64_t cell = w->cell[q];
@@ -248,6 +251,7 @@ static void reaction(granula_coupler *c, const granula__weights *w, double dt, d
       beta[cell] += wc;
     }
   }
+  for (int d = 0; d < 3; d++) c->last_imp[d] = imp[d];
   /* implicit stabilisation: + beta u_old here, - beta u_new inside the fluid solve */
   for (int64_t cell = 0; cell < c->ncells; cell++)
     for (int d = 0; d < 3; d++) src[3 * cell + d] += beta[cell] * c->gu[3 * cell + d];
@@ -543,7 +547,7 @@ int granula_coupler_diagnostics(const granula_coupler *c, int quantity, double *
   if (!c) return GRANULA_E_INVALID;
   if (!out) return granula__error(c->ctx, GRANULA_E_INVALID, "granula_coupler_diagnostics: out is NULL");
   if (!c->ready && quantity != GRANULA_CDIAG_EXCHANGES && quantity != GRANULA_CDIAG_TIME &&
-      quantity != GRANULA_CDIAG_TIMING)
+      quantity != GRANULA_CDIAG_TIMING && quantity != GRANULA_CDIAG_PENDING_MOMENTUM)
     return granula__error(c->ctx, GRANULA_E_STATE,
                           "granula_coupler_diagnostics: nothing computed yet (call granula_coupler_update or _step)");
   switch (quantity) {
@@ -577,6 +581,9 @@ int granula_coupler_diagnostics(const granula_coupler *c, int quantity, double *
     return GRANULA_OK;
   case GRANULA_CDIAG_TIMING:
     out[0] = c->t_dem, out[1] = c->t_fluid, out[2] = c->t_couple;
+    return GRANULA_OK;
+  case GRANULA_CDIAG_PENDING_MOMENTUM:
+    for (int d = 0; d < 3; d++) out[d] = c->pending ? c->last_imp[d] : 0.0;
     return GRANULA_OK;
   case GRANULA_CDIAG_MIN_RESPONSE_TIME:
     out[0] = isfinite(c->d_min_tau) ? c->d_min_tau : 0.0;
