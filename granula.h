@@ -453,8 +453,8 @@ GRANULA_API int granula_grid_boundary_flux(const granula_grid *g, int face, doub
  * DEM: stable for any drag relaxation time), and gives the fluid the
  * reaction of the drag with the same cell weights as the porosity
  * (GRANULA_G_SOURCE, and GRANULA_G_EXCHANGE for its implicit part), then
- * (4) runs `substeps` DEM steps and one fluid step.  The fluid time step
- * must equal substeps times the DEM time step. */
+ * (4) runs `substeps` DEM steps and one fluid step over the same interval
+ * (the coupler sets the grid's time step to the DEM time just advanced). */
 
 typedef struct granula_coupler granula_coupler;
 
@@ -539,7 +539,7 @@ GRANULA_API int granula_coupler_set_cd(granula_coupler *c, int law);
 GRANULA_API int granula_coupler_set_porosity(granula_coupler *c, int method, double smoothing_length,
                                              double min_porosity);
 /* DEM steps per fluid step (the thesis's "coupling frequency"), k >= 1
- * (default 100).  The grid's time step must be k times the DEM's. */
+ * (default 100).  The grid's time step is set to k times the DEM's. */
 GRANULA_API int granula_coupler_set_substeps(granula_coupler *c, int k);
 /* GRANULA_COUPLE_SEQUENTIAL or GRANULA_COUPLE_CONCURRENT.  Concurrent mode
  * runs the fluid on a thread of the coupler's own; it requires that ps and
