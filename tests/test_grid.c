@@ -410,7 +410,11 @@ END_TEST
 /* Flow through a step change of porosity (n = 1 | 0.4, slip side walls,
  * velocity inlet, pressure outlet): the superficial velocity n u is the same
  * on every face (continuity, to the pressure tolerance 1e-9), the
- * interstitial velocity jumps by 1/0.4 and inflow = outflow. */
+ * interstitial velocity jumps by 1/0.4 and inflow = outflow.  The porous
+ * half carries a Darcy resistance beta: the pressure must be Darcy's,
+ * p = beta q (2 - x) / n^2 in the bed and beta q L / n^2 upstream, to 1e-4
+ * (the only neglected terms are the convective momentum change across the
+ * jump, rho u^2 ~ 1e-5 of the Darcy drop for rho = 1). */
 START_TEST(porosity_step) {
   granula_ctx *c = gr_ctx();
   int nx = 20;
@@ -419,11 +423,15 @@ START_TEST(porosity_step) {
   GR_OK(c, granula_grid_set_bc(g, 0, GRANULA_BC_VELOCITY, vin));
   GR_OK(c, granula_grid_set_bc(g, 1, GRANULA_BC_PRESSURE, NULL));
   for (int f = 2; f < 6; f++) GR_OK(c, granula_grid_set_bc(g, f, GRANULA_BC_SLIP, NULL));
-  GR_OK(c, granula_grid_set_fluid(g, 1000.0, 1e-3));
+  GR_OK(c, granula_grid_set_fluid(g, 1.0, 1e-3));
   int64_t m = ncells(g);
-  double *por = malloc(sizeof(double) * (size_t)m);
-  for (int64_t q = 0; q < m; q++) por[q] = (q % nx) < nx / 2 ? 1.0 : 0.4;
+  double *por = malloc(sizeof(double) * (size_t)m), *beta = malloc(sizeof(double) * (size_t)m), B = 1.0e4;
+  for (int64_t q = 0; q < m; q++) {
+    por[q] = (q % nx) < nx / 2 ? 1.0 : 0.4;
+    beta[q] = por[q] < 1.0 ? B : 0.0;
+  }
   GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
+  GR_OK(c, granula_grid_set(g, GRANULA_G_EXCHANGE, beta));
   GR_OK(c, granula_grid_set_timestep(g, 0.1));
   /* the start from rest leaves round-off transverse motion of ~1e-8 U that
    * decays within ~150 steps; 200 steps take 0.1 s */
@@ -435,15 +443,60 @@ START_TEST(porosity_step) {
     err = fmax(err, fabs(por[q] * u[3 * q] - U) / U);
     err = fmax(err, fabs(u[3 * q + 1]) / U + fabs(u[3 * q + 2]) / U);
   }
-  double fin, fout;
+  double fin, fout, *p = field(g, GRANULA_G_PRESSURE, 1), perr = 0, pd = B * U / (0.4 * 0.4);
+  for (int64_t q = 0; q < m; q++) {
+    double x = (q % nx + 0.5) * 0.1;
+    double ex = x > 1.0 ? pd * (2.0 - x) : pd * 1.0;
+    perr = fmax(perr, fabs(p[q] - ex) / pd);
+  }
   GR_OK(c, granula_grid_boundary_flux(g, 0, &fin));
   GR_OK(c, granula_grid_boundary_flux(g, 1, &fout));
-  fprintf(stderr, "grid: porosity step max |n u - U|/U = %.3e, in %.6e out %.6e kg/s\n", err, fin, fout);
+  fprintf(stderr, "grid: porosity step max |n u - U|/U = %.3e, Darcy pressure error %.3e, in %.6e out %.6e kg/s\n", err,
+          perr, fin, fout);
   ck_assert_msg(err < 1e-9, "err %g", err);
-  ck_assert(fabs(fin + 1000.0 * U * 0.09) < 1e-12);
+  ck_assert_msg(perr < 1e-4, "Darcy pressure error %g", perr);
+  ck_assert(fabs(fin + 1.0 * U * 0.09) < 1e-14);
   ck_assert(fabs(fin + fout) < 1e-9 * fabs(fin));
   free(u);
+  free(p);
+  free(beta);
   free(por);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
+/* Permeameter (thesis Ch. 6.1): a column of porous sample (n = 0.45, Darcy
+ * resistance beta) between a pressure inlet on top and a pressure outlet at
+ * the bottom, gravity along -z, slip side walls.  Steady Darcy flow:
+ * n dp/dz = n rho g_z - beta u, u = q / n, so the superficial velocity is
+ * q = n^2 (rho g_z - dp/dz) / beta, with dp/dz = (p_top - p_bot) / H (both
+ * pressures at the faces).  Only the convective term (zero in 1-D steady
+ * flow) and the solver tolerance separate the scheme from this: 1e-8. */
+START_TEST(permeameter) {
+  granula_ctx *c = gr_ctx();
+  int nz = 20;
+  double H = 0.05, n = 0.45, beta = 4.0e5, rho = 1000.0, gz = -9.81;
+  granula_grid *g = mkgrid(c, 3, 3, nz, 0.0075, 0.0075, H);
+  for (int f = 0; f < 4; f++) GR_OK(c, granula_grid_set_bc(g, f, GRANULA_BC_SLIP, NULL));
+  double ptop[3] = {1000.0 + rho * 9.81 * H, 0, 0}, pbot[3] = {0, 0, 0}; /* 1 kPa excess head on top */
+  GR_OK(c, granula_grid_set_bc(g, 5, GRANULA_BC_PRESSURE, ptop));
+  GR_OK(c, granula_grid_set_bc(g, 4, GRANULA_BC_OUTFLOW, pbot));
+  double grav[3] = {0, 0, gz}, nn[1] = {n}, bb[1] = {beta};
+  GR_OK(c, granula_grid_set_gravity(g, grav));
+  set_uniform(c, g, GRANULA_G_POROSITY, 1, nn);
+  set_uniform(c, g, GRANULA_G_EXCHANGE, 1, bb);
+  GR_OK(c, granula_grid_set_timestep(g, 1e-3));
+  run_steady(c, g, 20, 1e-12, 4000);
+  double q = n * n * (rho * gz - (ptop[0] - pbot[0]) / H) / beta; /* < 0: downward */
+  double *u = field(g, GRANULA_G_VELOCITY, 3), err = 0;
+  for (int64_t m = 0; m < ncells(g); m++) err = fmax(err, fabs(n * u[3 * m + 2] - q) / fabs(q));
+  double fout;
+  GR_OK(c, granula_grid_boundary_flux(g, 4, &fout));
+  fprintf(stderr, "grid: permeameter q = %.6e m/s (Darcy %.6e), max rel. error %.2e\n", u[2] * n, q, err);
+  ck_assert_msg(err < 1e-8, "err %g", err);
+  ck_assert(gr_reldiff(fout, -rho * q * 0.0075 * 0.0075) < 1e-8);
+  free(u);
   granula_grid_destroy(g);
   granula_ctx_destroy(c);
 }
@@ -506,6 +559,86 @@ START_TEST(moving_porosity) {
 }
 END_TEST
 
+/* Lid-driven cavity at Re = 100 (all-Neumann pressure, convection-driven):
+ * extremes of u on the vertical and of v on the horizontal centre line
+ * against Ghia, Ghia & Shin (1982): u_min = -0.21090, v_max = 0.17527,
+ * v_min = -0.24533.  With the van Leer scheme on 32^2 cells the measured
+ * deviations are 0.2 %, 0.4 % and 1.0 %; tolerance 3 % (first-order upwind
+ * misses by ~10 %, so this also tests the TVD correction). */
+START_TEST(lid_driven_cavity) {
+  granula_ctx *c = gr_ctx();
+  int N = 32;
+  granula_grid *g = mkgrid(c, N, N, 1, 1.0, 1.0, 1.0 / N);
+  periodic(c, g, 2);
+  double lid[3] = {1.0, 0, 0};
+  GR_OK(c, granula_grid_set_bc(g, 3, GRANULA_BC_NOSLIP, lid));
+  GR_OK(c, granula_grid_set_fluid(g, 1.0, 0.01));
+  GR_OK(c, granula_grid_set_timestep(g, 0.5 / N));
+  run_steady(c, g, 100, 1e-7, 4000);
+  double *u = field(g, GRANULA_G_VELOCITY, 3), umin = 1, vmax = -1, vmin = 1;
+  for (int j = 0; j < N; j++) umin = fmin(umin, 0.5 * (u[3 * (N / 2 - 1 + N * j)] + u[3 * (N / 2 + N * j)]));
+  for (int i = 0; i < N; i++) {
+    double v = 0.5 * (u[3 * (i + N * (N / 2 - 1)) + 1] + u[3 * (i + N * (N / 2)) + 1]);
+    vmax = fmax(vmax, v);
+    vmin = fmin(vmin, v);
+  }
+  fprintf(stderr, "grid: cavity Re 100: u_min %.4f v_max %.4f v_min %.4f (Ghia -0.2109 0.1753 -0.2453)\n", umin, vmax, vmin);
+  ck_assert(gr_reldiff(umin, -0.21090) < 0.03 && gr_reldiff(vmax, 0.17527) < 0.03 && gr_reldiff(vmin, -0.24533) < 0.03);
+  free(u);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
+/* A settling (compacting) bed drives excess pore pressure: in the lower half
+ * of a column with a closed bottom and an open top the porosity drops at the
+ * rate r, the expelled fluid (superficial flux q = r z) crosses the bed
+ * against its Darcy resistance beta, and the excess pressure is
+ * p_e(z) = beta r (h_b^2 - z^2) / (2 n^2) in the bed, ~0 above it (no
+ * gravity here, so p is the excess).  The discrete Darcy balance reproduces
+ * this up to the half-cell at the bed surface, beta r h^2 / (8 n^2), i.e.
+ * 0.1 % of the bottom value on 40 cells, and the slow compaction leaves
+ * n and the flow quasi-steady; tolerance 1 %.  Without dn/dt in the pressure
+ * equation p_e would be zero. */
+START_TEST(compacting_bed_pore_pressure) {
+  granula_ctx *c = gr_ctx();
+  int nz = 40;
+  double H = 1.0, hb = 0.5, r = 1e-3, beta = 1e5, dt = 0.05;
+  granula_grid *g = mkgrid(c, 1, 1, nz, 0.025, 0.025, H);
+  periodic(c, g, 0);
+  periodic(c, g, 1);
+  GR_OK(c, granula_grid_set_bc(g, 5, GRANULA_BC_PRESSURE, NULL));
+  double *por = malloc(sizeof(double) * nz), *bet = malloc(sizeof(double) * nz);
+  for (int k = 0; k < nz; k++) {
+    por[k] = (k + 0.5) * H / nz < hb ? 0.5 : 1.0;
+    bet[k] = por[k] < 1 ? beta : 0.0;
+  }
+  GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
+  GR_OK(c, granula_grid_set(g, GRANULA_G_EXCHANGE, bet));
+  GR_OK(c, granula_grid_set_timestep(g, dt));
+  GR_OK(c, granula_grid_step(g, 1));
+  for (int s = 0; s < 10; s++) {
+    for (int k = 0; k < nz; k++)
+      if (por[k] < 1) por[k] -= r * dt;
+    GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
+    GR_OK(c, granula_grid_step(g, 1));
+  }
+  double *p = field(g, GRANULA_G_PRESSURE, 1), n = por[0], pmax = beta * r * hb * hb / (2 * n * n), err = 0;
+  for (int k = 0; k < nz; k++) {
+    double z = (k + 0.5) * H / nz, ex = z < hb ? beta * r * (hb * hb - z * z) / (2 * n * n) : 0.0;
+    err = fmax(err, fabs(p[k] - ex));
+  }
+  fprintf(stderr, "grid: compacting bed excess pore pressure %.4f Pa at the bottom (analytic %.4f), max error %.2e of it\n",
+          p[0], pmax, err / pmax);
+  ck_assert_msg(err < 1e-2 * pmax, "err %g of %g", err, pmax);
+  free(p);
+  free(por);
+  free(bet);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
 /* ------------------------------------------------------------ bookkeeping */
 
 /* Periodic in x and y, slip walls in z: the total momentum changes only by
@@ -563,8 +696,9 @@ END_TEST
 static void run_scene(int threads, double **uo, double **po) {
   granula_ctx *c = gr_ctx();
   GR_OK(c, granula_ctx_set_threads(c, threads));
-  int nx = 24, ny = 12, nz = 10;
-  granula_grid *g = mkgrid(c, nx, ny, nz, 2.4, 1.2, 1.0);
+  /* large enough (> 16k cells) that the sweeps are split between threads */
+  int nx = 64, ny = 24, nz = 12;
+  granula_grid *g = mkgrid(c, nx, ny, nz, 6.4, 2.4, 1.2);
   double vin[3] = {0.05, 0, 0}, grav[3] = {0, 0, -9.81};
   GR_OK(c, granula_grid_set_bc(g, 0, GRANULA_BC_VELOCITY, vin));
   GR_OK(c, granula_grid_set_bc(g, 1, GRANULA_BC_OUTFLOW, NULL));
@@ -575,13 +709,13 @@ static void run_scene(int threads, double **uo, double **po) {
   double *por = malloc(sizeof(double) * (size_t)m), *beta = malloc(sizeof(double) * (size_t)m);
   for (int64_t q = 0; q < m; q++) {
     double x = (q % nx + 0.5) * 0.1, z = (q / (nx * ny) + 0.5) * 0.1;
-    por[q] = (x - 1.2) * (x - 1.2) + (z - 0.3) * (z - 0.3) < 0.16 ? 0.4 : 1.0;
+    por[q] = (x - 3.2) * (x - 3.2) + (z - 0.3) * (z - 0.3) < 0.16 ? 0.4 : 1.0;
     beta[q] = por[q] < 1 ? 50.0 : 0.0;
   }
   GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
   GR_OK(c, granula_grid_set(g, GRANULA_G_EXCHANGE, beta));
   GR_OK(c, granula_grid_set_timestep(g, 0.02));
-  GR_OK(c, granula_grid_step(g, 10));
+  GR_OK(c, granula_grid_step(g, 5));
   *uo = field(g, GRANULA_G_VELOCITY, 3);
   *po = field(g, GRANULA_G_PRESSURE, 1);
   free(por);
@@ -594,7 +728,7 @@ START_TEST(threads_bitwise) {
   double *u1, *p1, *u2, *p2;
   run_scene(1, &u1, &p1);
   run_scene(2, &u2, &p2);
-  int64_t m = 24 * 12 * 10;
+  int64_t m = 64 * 24 * 12;
   ck_assert(memcmp(u1, u2, sizeof(double) * (size_t)(3 * m)) == 0);
   ck_assert(memcmp(p1, p2, sizeof(double) * (size_t)m) == 0);
   double umax = 0;
@@ -604,6 +738,109 @@ START_TEST(threads_bitwise) {
   free(u2);
   free(p1);
   free(p2);
+}
+END_TEST
+
+/* ------------------------------------------------------------ k-epsilon */
+
+/* Fully developed turbulent channel (half height delta = 1, u_tau = 1 from
+ * the driving force G = rho u_tau^2 / delta), standard k-epsilon with the
+ * log-law wall functions, 20 cells across 2 delta.  Reference: Dean (1978),
+ * Cf = tau_w / (rho U_m^2 / 2) = 0.073 Re_m^-1/4, Re_m = U_m 2 delta / nu,
+ * required within 10 % (the issue's tolerance; measured -4 % and +2 %).
+ * The mean profile must follow the log law u+ = ln(9.8 y+)/0.41 (thesis Eq.
+ * 3.56) within 3 % at every cell with y+ > 30 and y < 0.3 delta, and the
+ * wall-function friction velocity must balance the driving force. */
+static void turbulent_channel(double Re_tau, double *cf_ratio, double *loglaw_err) {
+  granula_ctx *c = gr_ctx();
+  int ny = 20;
+  double delta = 1, ut = 1, nu = ut * delta / Re_tau, rho = 1;
+  granula_grid *g = mkgrid(c, 1, ny, 1, 20.0, 2 * delta, 20.0);
+  periodic(c, g, 0);
+  periodic(c, g, 2);
+  GR_OK(c, granula_grid_set_fluid(g, rho, nu * rho));
+  double f[3] = {rho * ut * ut / delta, 0, 0}, u0[3] = {15.0, 0, 0};
+  set_uniform(c, g, GRANULA_G_SOURCE, 3, f);
+  set_uniform(c, g, GRANULA_G_VELOCITY, 3, u0);
+  GR_OK(c, granula_grid_set_turbulence(g, GRANULA_TURB_K_EPSILON));
+  GR_OK(c, granula_grid_set_timestep(g, 0.5));
+  run_steady(c, g, 50, 1e-9, 3000);
+  double *u = field(g, GRANULA_G_VELOCITY, 3), *k = field(g, GRANULA_G_K, 1);
+  double Um = 0;
+  for (int j = 0; j < ny; j++) Um += u[3 * j] / ny;
+  double Rem = Um * 2 * delta / nu, Cf = rho * ut * ut / (0.5 * rho * Um * Um);
+  *cf_ratio = Cf / (0.073 * pow(Rem, -0.25));
+  double err = 0;
+  for (int j = 0; j < ny / 2; j++) {
+    double y = (j + 0.5) * 2 * delta / ny, yp = y * ut / nu;
+    if (yp > 30 && y < 0.3 * delta) err = fmax(err, fabs(u[3 * j] / ut - log(9.8 * yp) / 0.41) / (log(9.8 * yp) / 0.41));
+  }
+  *loglaw_err = err;
+  /* wall cell: k = u*^2 / sqrt(C_mu) with u* = u_tau at equilibrium (Eq. 3.58) */
+  ck_assert_msg(fabs(k[0] * sqrt(0.09) - 1.0) < 1e-3, "k_wall %g", k[0]);
+  fprintf(stderr, "grid: k-eps channel Re_tau %g Re_m %.0f Cf/Dean %.4f log-law max dev %.4f\n", Re_tau, Rem, *cf_ratio, err);
+  free(u);
+  free(k);
+  granula_grid_destroy(g);
+  granula_ctx_destroy(c);
+}
+
+START_TEST(k_epsilon_channel) {
+  double r1, e1, r2, e2;
+  turbulent_channel(2000.0, &r1, &e1);
+  turbulent_channel(5000.0, &r2, &e2);
+  ck_assert_msg(fabs(r1 - 1) < 0.10 && fabs(r2 - 1) < 0.10, "Cf/Dean %g %g", r1, r2);
+  ck_assert_msg(e1 < 0.03 && e2 < 0.03, "log-law deviation %g %g", e1, e2);
+}
+END_TEST
+
+START_TEST(k_epsilon_api) {
+  granula_ctx *c = gr_ctx();
+  granula_grid *g = mkgrid(c, 4, 4, 4, 1, 1, 1);
+  double k[64];
+  ck_assert_int_eq(granula_grid_get(g, GRANULA_G_EPSILON, k), GRANULA_E_STATE);
+  int64_t before;
+  granula_ctx_memory(c, &before, NULL);
+  GR_OK(c, granula_grid_set_turbulence(g, GRANULA_TURB_K_EPSILON));
+  int64_t after;
+  granula_ctx_memory(c, &after, NULL);
+  ck_assert(after > before); /* a laminar scene does not pay for the k-epsilon fields */
+  GR_OK(c, granula_grid_get(g, GRANULA_G_EPSILON, k));
+  ck_assert(k[5] >= 1e-6); /* thesis Ch. 3.4.4 floor */
+  for (int i = 0; i < 64; i++) k[i] = -1;
+  ck_assert_int_eq(granula_grid_set(g, GRANULA_G_K, k), GRANULA_E_INVALID);
+  for (int i = 0; i < 64; i++) k[i] = 0.01;
+  GR_OK(c, granula_grid_set(g, GRANULA_G_K, k));
+  GR_OK(c, granula_grid_get(g, GRANULA_G_NU_T, k));
+  ck_assert(k[21] > 0);
+  GR_OK(c, granula_grid_set_timestep(g, 0.01));
+  GR_OK(c, granula_grid_step(g, 2));
+  GR_OK(c, granula_grid_set_turbulence(g, GRANULA_TURB_LAMINAR));
+  granula_ctx_memory(c, &after, NULL);
+  ck_assert(after == before);
+  GR_OK(c, granula_grid_get(g, GRANULA_G_NU_T, k));
+  ck_assert(k[21] == 0.0);
+  granula_grid_destroy(g);
+  /* allocation failure of the k-epsilon fields: NOMEM, the grid stays laminar and usable */
+  for (long b = 0; b < 12; b++) {
+    gr_fail_alloc a = {-1, 0, 0};
+    granula_ctx *c2 = NULL;
+    ck_assert_int_eq(granula_ctx_create(gr_fail_alloc_fn, &a, &c2), GRANULA_OK);
+    granula_grid *g2 = mkgrid(c2, 4, 4, 4, 1, 1, 1);
+    a.budget = a.count + b;
+    int st = granula_grid_set_turbulence(g2, GRANULA_TURB_K_EPSILON);
+    ck_assert(st == GRANULA_OK || st == GRANULA_E_NOMEM);
+    if (st == GRANULA_E_NOMEM) ck_assert_int_eq(granula_grid_get(g2, GRANULA_G_K, k), GRANULA_E_STATE);
+    /* stepping (laminar or k-epsilon) allocates nothing */
+    a.budget = a.count;
+    GR_OK(c2, granula_grid_set_timestep(g2, 0.01));
+    GR_OK(c2, granula_grid_step(g2, 2));
+    a.budget = -1;
+    granula_grid_destroy(g2);
+    granula_ctx_destroy(c2);
+    ck_assert_int_eq(a.live, 0);
+  }
+  granula_ctx_destroy(c);
 }
 END_TEST
 
@@ -623,8 +860,16 @@ Suite *granula_suite_grid(void) {
   tcase_add_test(t, darcy_brinkman);
   tcase_add_test(t, porosity_step);
   tcase_add_test(t, moving_porosity);
+  tcase_add_test(t, permeameter);
+  tcase_add_test(t, compacting_bed_pore_pressure);
+  tcase_add_test(t, lid_driven_cavity);
   tcase_add_test(t, momentum_bookkeeping);
   tcase_add_test(t, threads_bitwise);
+  suite_add_tcase(s, t);
+  t = tcase_create("k_epsilon");
+  tcase_set_timeout(t, 120);
+  tcase_add_test(t, k_epsilon_api);
+  tcase_add_test(t, k_epsilon_channel);
   suite_add_tcase(s, t);
   return s;
 }

@@ -153,6 +153,7 @@ static void grid_free(granula_grid *g) {
     granula__free(ctx, g->bm[d]);
     granula__free(ctx, g->hb[d]);
     granula__free(ctx, g->src[d]);
+    granula__free(ctx, g->an[d]);
   }
   granula__free(ctx, g->p);
   granula__free(ctx, g->po);
@@ -214,7 +215,7 @@ int granula_grid_create(granula_ctx *ctx, const int64_t n[3], const double lo[3]
     ok = (g->u[d] = granula__calloc(ctx, nt, sizeof(double))) && (g->uo[d] = granula__calloc(ctx, nt, sizeof(double))) &&
          (g->phi[d] = granula__calloc(ctx, nt, sizeof(double))) && (g->ap[d] = granula__calloc(ctx, nt, sizeof(double))) &&
          (g->bm[d] = granula__calloc(ctx, nt, sizeof(double))) && (g->hb[d] = granula__calloc(ctx, nt, sizeof(double))) &&
-         (g->src[d] = granula__calloc(ctx, nt, sizeof(double)));
+         (g->src[d] = granula__calloc(ctx, nt, sizeof(double))) && (g->an[d] = granula__calloc(ctx, 6 * nt, sizeof(double)));
   }
   ok = ok && (g->p = granula__calloc(ctx, nt, sizeof(double))) && (g->po = granula__calloc(ctx, nt, sizeof(double))) &&
        (g->por = granula__malloc(ctx, nt * sizeof(double))) && (g->poro = granula__malloc(ctx, nt * sizeof(double))) &&
@@ -671,6 +672,10 @@ int granula_grid_step(granula_grid *g, int64_t nsteps) {
       return granula__error(g->ctx, GRANULA_E_UNSTABLE,
                             "granula_grid_step: Courant number %g exceeds the limit %g at step %lld (reduce dt)", c, g->cmax,
                             (long long)g->step);
+    /* diagnostics of the last good step survive a rolled-back one */
+    int sv_pit = g->last_piters, sv_mit = g->last_miters;
+    double sv_pres = g->last_pres, sv_div = g->last_div, sv_flux[6];
+    memcpy(sv_flux, g->bflux, sizeof sv_flux);
     st = granula__piso_step(g);
     if (st == GRANULA_OK) {
       c = courant(g, g->dt);
@@ -682,6 +687,11 @@ int granula_grid_step(granula_grid *g, int64_t nsteps) {
     }
     if (st != GRANULA_OK) {
       rollback(g);
+      g->last_piters = sv_pit;
+      g->last_miters = sv_mit;
+      g->last_pres = sv_pres;
+      g->last_div = sv_div;
+      memcpy(g->bflux, sv_flux, sizeof sv_flux);
       return st;
     }
     memcpy(g->poro, g->por, g->ntot * sizeof(double));

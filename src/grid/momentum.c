@@ -5,7 +5,8 @@
  * two adjacent cells.  Per unit volume, with F the outward mass fluxes of
  * the control volume (from n_f u of the last step) and D = n_f mu / h^2:
  *   a_P u_P = sum_nb a_nb u_nb + b - n_f (p_P - p_W) / h
- *   a_P  = rho n_f^new / dt + beta_f + sum (max(F, 0) + D)
+ *   a_P  = rho n_f^new / dt + beta_f + sum (max(F, 0) + D),
+ *          beta_f = n_f^2 (beta_W / n_W^2 + beta_E / n_E^2) / 2
  *   a_nb = max(-F, 0) + D                          (implicit upwind + viscous)
  *   b    = rho n_f^old u^old / dt + n_f rho g + f_f + TVD deferred correction.
  * The control-volume fluxes are averages of the cell-face fluxes, so the
@@ -118,22 +119,6 @@ static int64_t njob_rows(mom_job *J, granula_grid *g, int d) {
   return J->cnt1 * (J->hi[2] - J->lo[2] + 1);
 }
 
-/* Far-upwind value off steps from face c along axis e (index ie along e):
- * wrapped on a periodic axis, else available only inside the padded array
- * (walls then fall back to upwind).  *ok tells whether it exists. */
-static inline double upstream(const granula_grid *g, const double *u, int64_t c, int e, int d, int64_t ie, int off,
-                              int *ok) {
-  int64_t t = ie + off, ne = g->n[e];
-  if (g->periodic[e]) {
-    t = ((t - 1) % ne + ne) % ne + 1;
-    *ok = 1;
-    return u[c + (t - ie) * g->s[e]];
-  }
-  int64_t maxe = e == d ? ne + 2 : ne + 1;
-  *ok = t >= 0 && t <= maxe;
-  return *ok ? u[c + (t - ie) * g->s[e]] : 0.0;
-}
-
 /* ---- assembly */
 static void assemble_rows(void *arg, int64_t rb, int64_t re, int w) {
   (void)w;
@@ -144,7 +129,7 @@ static void assemble_rows(void *arg, int64_t rb, int64_t re, int w) {
   const double rho = g->rho, idt = 1.0 / g->dt;
   const double *restrict por = g->por, *restrict poro = g->poro, *restrict uo = g->uo[d];
   const double *restrict beta = g->beta, *restrict src = g->src[d];
-  double *restrict ap = g->ap[d], *restrict bm = g->bm[d];
+  double *restrict ap = g->ap[d], *restrict bm = g->bm[d], *restrict an6 = g->an[d];
   for (int64_t r = rb; r < re; r++) {
     int64_t j, k;
     job_rows(J, r, &j, &k);
@@ -153,31 +138,16 @@ static void assemble_rows(void *arg, int64_t rb, int64_t re, int w) {
       int64_t ijk[3] = {i, j, k};
       double nf = 0.5 * (por[c] + por[c - sd]), nfo = 0.5 * (poro[c] + poro[c - sd]);
       double F[6], an[6], db;
-      double a = rho * nf * idt + 0.5 * (beta[c] + beta[c - sd]) + nb_coeffs(g, d, c, ijk, nf, F, an, &db);
+      /* face resistance such that a piecewise-uniform bed gives the exact
+       * Darcy pressure drop n dp/dx = -beta u across a porosity jump */
+      double nw = por[c - sd], ne = por[c];
+      double betaf = nf * nf * 0.5 * (beta[c - sd] / (nw * nw) + beta[c] / (ne * ne));
+      double a = rho * nf * idt + betaf + nb_coeffs(g, d, c, ijk, nf, F, an, &db);
       double b = rho * nfo * uo[c] * idt + nf * rho * g->grav[d] + 0.5 * (src[c] + src[c - sd]) + db;
-      if (g->conv == GRANULA_CONV_VAN_LEER) {
-        for (int e = 0; e < 3; e++) {
-          int64_t ie = ijk[e];
-          int h1, h2, h3, h4;
-          double vm1 = upstream(g, uo, c, e, d, ie, -1, &h1), vp2 = upstream(g, uo, c, e, d, ie, 2, &h2);
-          double vp1 = upstream(g, uo, c, e, d, ie, 1, &h3), vm2 = upstream(g, uo, c, e, d, ie, -2, &h4);
-          double u0 = uo[c], up = uo[c + s[e]], um = uo[c - s[e]];
-          /* + side */
-          double f = F[2 * e + 1];
-          if (f >= 0.0)
-            b -= granula__conv_dc(g->conv, f, vm1, u0, up, h1);
-          else
-            b -= granula__conv_dc(g->conv, f, vp2, up, u0, h2);
-          /* - side */
-          f = F[2 * e];
-          if (f >= 0.0)
-            b -= granula__conv_dc(g->conv, f, vp1, u0, um, h3);
-          else
-            b -= granula__conv_dc(g->conv, f, vm2, um, u0, h4);
-        }
-      }
+      if (g->conv == GRANULA_CONV_VAN_LEER) b -= granula__conv_dc_cv(g, d, c, ijk, F, uo);
       ap[c] = a;
       bm[c] = b;
+      for (int q = 0; q < 6; q++) an6[6 * c + q] = an[q];
     }
   }
 }
@@ -212,21 +182,17 @@ void granula__mom_assemble(granula_grid *g) {
   for (int d = 0; d < 3; d++) {
     mom_job J;
     int64_t nr = njob_rows(&J, g, d);
-    if (nr) granula__parallel_for(g->ctx, nr, 1, assemble_rows, &J);
+    if (nr) granula__parallel_for(g->ctx, nr, grid_grain(g->n[0]), assemble_rows, &J);
   }
   boundary_ap(g);
 }
 
 /* ---- Gauss-Seidel sweeps, residual and HbyA */
-static inline double nb_sum(const granula_grid *g, int d, int64_t c, int64_t i, int64_t j, int64_t k, const double *u,
-                            double nf) {
-  double F[6], an[6], db;
-  const int64_t ijk[3] = {i, j, k};
-  nb_coeffs(g, d, c, ijk, nf, F, an, &db);
+static inline double nb_sum(const granula_grid *g, int d, int64_t c, const double *u) {
+  const double *a = g->an[d] + 6 * c;
   const int64_t *s = g->s;
-  double sum = 0.0;
-  for (int e = 0; e < 3; e++) sum += an[2 * e] * u[c - s[e]] + an[2 * e + 1] * u[c + s[e]];
-  return sum;
+  return a[0] * u[c - s[0]] + a[1] * u[c + s[0]] + a[2] * u[c - s[1]] + a[3] * u[c + s[1]] + a[4] * u[c - s[2]] +
+         a[5] * u[c + s[2]];
 }
 
 static void sweep_rows(void *arg, int64_t rb, int64_t re, int w) {
@@ -245,7 +211,7 @@ static void sweep_rows(void *arg, int64_t rb, int64_t re, int w) {
     for (int64_t i = i0; i <= J->hi[0]; i += 2) {
       int64_t c = grid_idx(g, i, j, k);
       double nf = 0.5 * (por[c] + por[c - sd]);
-      u[c] = (bm[c] - nf * (p[c] - p[c - sd]) * ih + nb_sum(g, d, c, i, j, k, u, nf)) / ap[c];
+      u[c] = (bm[c] - nf * (p[c] - p[c - sd]) * ih + nb_sum(g, d, c, u)) / ap[c];
     }
   }
 }
@@ -265,7 +231,7 @@ static void resid_rows(void *arg, int64_t rb, int64_t re, int w) {
     for (int64_t i = J->lo[0]; i <= J->hi[0]; i++) {
       int64_t c = grid_idx(g, i, j, k);
       double nf = 0.5 * (por[c] + por[c - sd]);
-      double res = bm[c] - nf * (p[c] - p[c - sd]) * ih + nb_sum(g, d, c, i, j, k, u, nf) - ap[c] * u[c];
+      double res = bm[c] - nf * (p[c] - p[c - sd]) * ih + nb_sum(g, d, c, u) - ap[c] * u[c];
       s2 += res * res;
     }
     J->partial[r] = s2;
@@ -274,7 +240,7 @@ static void resid_rows(void *arg, int64_t rb, int64_t re, int w) {
 
 static double mom_residual(granula_grid *g, mom_job *J, int64_t nr) {
   J->partial = g->rowbuf;
-  granula__parallel_for(g->ctx, nr, 1, resid_rows, J);
+  granula__parallel_for(g->ctx, nr, grid_grain(g->n[0]), resid_rows, J);
   return sqrt(granula__grid_row_sum(g, nr, g->rowbuf));
 }
 
@@ -291,7 +257,7 @@ int granula__mom_solve(granula_grid *g) {
       for (int rep = 0; rep < 2 && it < g->m_maxit; rep++, it++) {
         for (int col = 0; col < 2; col++) {
           J.colour = col;
-          granula__parallel_for(g->ctx, nr, 1, sweep_rows, &J);
+          granula__parallel_for(g->ctx, nr, grid_grain(g->n[0]), sweep_rows, &J);
           granula__grid_fill_face(g, d, g->u[d], 1);
         }
       }
@@ -310,21 +276,19 @@ static void hbya_rows(void *arg, int64_t rb, int64_t re, int w) {
   const mom_job *J = arg;
   granula_grid *g = J->g;
   const int d = J->d;
-  const int64_t sd = g->s[d];
-  const double *por = g->por, *ap = g->ap[d], *bm = g->bm[d], *u = g->u[d];
+  const double *ap = g->ap[d], *bm = g->bm[d], *u = g->u[d];
   double *hb = g->hb[d];
   for (int64_t r = rb; r < re; r++) {
     int64_t j, k;
     job_rows(J, r, &j, &k);
     for (int64_t i = J->lo[0]; i <= J->hi[0]; i++) {
       int64_t c = grid_idx(g, i, j, k);
-      double nf = 0.5 * (por[c] + por[c - sd]);
-      hb[c] = (bm[c] + nb_sum(g, d, c, i, j, k, u, nf)) / ap[c];
+      hb[c] = (bm[c] + nb_sum(g, d, c, u)) / ap[c];
     }
   }
 }
 
-/* HbyA = (b + sum a_nb u_nb) / a_P on unknown faces; on boundary faces the
+/* HbyA = (b + sum a_nb u_nb) / a_P (Issa 1986) on unknown faces; on boundary faces the
  * fixed velocity (walls, inlets) or, on pressure/outflow faces, the value
  * of the adjacent face corrected for the porosity difference so that a
  * fluid at rest stays hydrostatic. */
@@ -332,7 +296,7 @@ void granula__mom_hbya(granula_grid *g) {
   for (int d = 0; d < 3; d++) {
     mom_job J;
     int64_t nr = njob_rows(&J, g, d);
-    if (nr) granula__parallel_for(g->ctx, nr, 1, hbya_rows, &J);
+    if (nr) granula__parallel_for(g->ctx, nr, grid_grain(g->n[0]), hbya_rows, &J);
   }
   const int64_t *n = g->n, *s = g->s;
   for (int d = 0; d < 3; d++) {

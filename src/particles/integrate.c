@@ -67,13 +67,12 @@ int granula__ps_commit(granula_particles *ps, const char *fn) {
   double rmax = 0;
   for (int64_t s = 0; s < ps->nlocal; s++) rmax = fmax(rmax, ps->x[ps->cur][4 * s + 3]);
   ps->rmax = rmax;
-  ps->skin = ps->skin_user > 0 ? ps->skin_user : 0.1 * 2.0 * rmax;
+  ps->skin = ps->skin_user > 0 ? ps->skin_user : 0.05 * 2.0 * rmax;
   ps->cutoff_max = 2.0 * rmax + ps->skin;
   ps->dt_crit = critical_step(ps);
   st = granula__periodic_check(ps, fn);
   if (st) return st;
   ps->committed = 1;
-  ps->forces_valid = 0;
   return GRANULA_OK;
 }
 
@@ -119,7 +118,7 @@ GR_INLINE double half_kick(double *restrict vv, const double *restrict F, double
   return work;
 }
 
-GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, const int FLUID) {
+GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, const int FLUID, const int PRED) {
   const int c = ps->cur, n = c ^ 1;
   const double *restrict xc = ps->x[c], *restrict vc = ps->v[c], *restrict wc = ps->w[c];
   const double *restrict fc = ps->f[c], *restrict tc = ps->t[c];
@@ -141,6 +140,13 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
     wn[3 * s] = wc[3 * s] + iis * tc[3 * s];
     wn[3 * s + 1] = wc[3 * s + 1] + iis * tc[3 * s + 1];
     wn[3 * s + 2] = wc[3 * s + 2] + iis * tc[3 * s + 2];
+    if (PRED) {
+      /* velocities extrapolated to the force time t + dt (second-order damping) */
+      for (int d = 0; d < 3; d++) {
+        ps->vp[3 * s + d] = vv[d] + h * im[s] * fc[3 * s + d];
+        ps->wp[3 * s + d] = wn[3 * s + d] + iis * tc[3 * s + d];
+      }
+    }
     const double x0 = xc[4 * s] + dt * vv[0], x1 = xc[4 * s + 1] + dt * vv[1], x2 = xc[4 * s + 2] + dt * vv[2];
     xn[4 * s] = x0;
     xn[4 * s + 1] = x1;
@@ -156,10 +162,17 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
 static void drift_fn(void *arg, int64_t b, int64_t e, int worker) {
   pass_arg *a = arg;
   gr_worker *wk = &a->ps->workers[worker];
-  if (a->fluid)
-    drift_range(a->ps, b, e, wk, 1);
-  else
-    drift_range(a->ps, b, e, wk, 0);
+  if (a->ps->use_damping) {
+    if (a->fluid)
+      drift_range(a->ps, b, e, wk, 1, 1);
+    else
+      drift_range(a->ps, b, e, wk, 0, 1);
+  } else {
+    if (a->fluid)
+      drift_range(a->ps, b, e, wk, 1, 0);
+    else
+      drift_range(a->ps, b, e, wk, 0, 0);
+  }
 }
 
 /* Total force and torque of each owned particle: own pairs (in registers in
@@ -168,9 +181,9 @@ static void drift_fn(void *arg, int64_t b, int64_t e, int worker) {
 GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, const int FLUID, const int KICK) {
   const int c = ps->cur, n = c ^ 1;
   const int o = KICK ? n : c; /* buffer holding this evaluation */
-  const unsigned char *restrict touch = ps->touch[n];
-  const double *restrict re = ps->react[n];
-  const int64_t *restrict rf = ps->rfirst, *restrict rp = ps->rpair;
+  unsigned char *restrict rfl = ps->rflag;
+  const double *restrict re = ps->rreact;
+  const int64_t *restrict rf = ps->rfirst;
   const double *restrict fown = ps->fown, *restrict town = ps->town;
   const double *restrict mass = ps->mass, *restrict im = ps->inv_mass, *restrict ii = ps->inv_inertia;
   double *restrict F = ps->f[o], *restrict T = ps->t[o];
@@ -179,12 +192,19 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
   const double gx = ps->g[0], gy = ps->g[1], gz = ps->g[2];
   const double h = 0.5 * ps->dt;
   for (int64_t s = b; s < e; s++) {
+#if defined(__GNUC__)
+    /* the reactions of a particle a few ahead: a sparse sequential stream */
+    if (s + 8 < e) {
+      __builtin_prefetch(re + 6 * rf[s + 8]);
+      __builtin_prefetch(re + 6 * rf[s + 8] + 8);
+    }
+#endif
     double fx = fown[3 * s], fy = fown[3 * s + 1], fz = fown[3 * s + 2];
     double tx = town[3 * s], ty = town[3 * s + 1], tz = town[3 * s + 2];
     for (int64_t q = rf[s]; q < rf[s + 1]; q++) {
-      const int64_t k = rp[q];
-      if (!touch[k]) continue;
-      const double *restrict r = re + 6 * k;
+      if (!rfl[q]) continue;
+      rfl[q] = 0;
+      const double *restrict r = re + 6 * q;
       fx += r[0];
       fy += r[1];
       fz += r[2];
@@ -296,21 +316,30 @@ static double wall_disp(granula_particles *ps) {
 
 /* Forces of the committed state without advancing (after a change of the
  * scene): the kernels run with dt = 0, so histories are only rotated. */
-static void setup_forces(granula_particles *ps) {
+static void setup_forces(granula_particles *ps, int forces) {
   int c = ps->cur, n = c ^ 1;
   memcpy(ps->x[n], ps->x[c], (size_t)ps->nlocal * 4 * sizeof(double));
   memcpy(ps->v[n], ps->v[c], (size_t)ps->nlocal * 3 * sizeof(double));
   memcpy(ps->w[n], ps->w[c], (size_t)ps->nlocal * 3 * sizeof(double));
+  memcpy(ps->vp, ps->v[c], (size_t)ps->nlocal * 3 * sizeof(double));
+  memcpy(ps->wp, ps->w[c], (size_t)ps->nlocal * 3 * sizeof(double));
   granula__ghost_forward(ps, n);
   for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time, ps->wall[w].pcur);
   ps->kdt = 0.0;
   pass_arg a = {ps, ps->has_fluid, 0};
   reset_workers(ps);
   granula__parallel_for(ps->ctx, ps->ntasks, 1, force_fn, &a);
+  ps->contacts_valid = 1;
+  ps->rbuf = n;
+  if (!forces) {
+    ps->rflag_dirty = 1;
+    return;
+  }
   granula__parallel_for(ps->ctx, ps->nlocal, 256, gather_fn, &a);
   ps->forces_valid = 1;
-  ps->rbuf = n;
 }
+
+static int unstable_message(granula_particles *ps, const char *fn, int bad);
 
 static int nthreads_capped(granula_ctx *ctx) {
   int t = granula__threads(ctx);
@@ -319,8 +348,8 @@ static int nthreads_capped(granula_ctx *ctx) {
 
 /* Make the committed state fully evaluated: pair tables, neighbour list,
  * forces.  Changes no physical quantity (used by const accessors too). */
-int granula__prepare(granula_particles *ps, const char *fn);
-int granula__prepare(granula_particles *ps, const char *fn) {
+int granula__prepare(granula_particles *ps, const char *fn, int check, int contacts);
+int granula__prepare(granula_particles *ps, const char *fn, int check, int contacts) {
   if (!ps->committed) {
     int st = granula__ps_commit(ps, fn);
     if (st) return st;
@@ -328,13 +357,17 @@ int granula__prepare(granula_particles *ps, const char *fn) {
   if (!ps->list_valid) {
     int st = granula__neighbor_rebuild(ps, fn);
     if (st) return st;
-    ps->forces_valid = 0;
   }
   if (ps->ntasks != nthreads_capped(ps->ctx)) granula__partition(ps);
-  if (!ps->forces_valid) {
+  if (!ps->forces_valid || (contacts && !ps->contacts_valid)) {
     double t0 = granula__now();
-    setup_forces(ps);
+    setup_forces(ps, !ps->forces_valid);
     ps->t_force += granula__now() - t0;
+    int bad = find_bad(ps);
+    if (bad >= 0 && check) {
+      ps->forces_valid = 0; /* recomputed when the scene is repaired */
+      return unstable_message(ps, fn, bad);
+    }
   }
   return GRANULA_OK;
 }
@@ -351,11 +384,34 @@ static void wall_forces(granula_particles *ps, int b) {
   }
 }
 
+static int unstable_message(granula_particles *ps, const char *fn, int bad) {
+  granula_ctx *ctx = ps->ctx;
+  const gr_worker *wk = &ps->workers[bad];
+  long long idi = (long long)ps->id[wk->bad_slot];
+  if (wk->bad_kind == 1) {
+    if (wk->bad_other >= 0)
+      return granula__error(ctx, GRANULA_E_UNSTABLE,
+                            "%s: runaway overlap %g m (more than half the smaller radius) between particles id %lld and "
+                            "id %lld at step %lld (t = %g s); state kept at step %lld",
+                            fn, wk->bad_value, idi, (long long)ps->id[wk->bad_other], (long long)ps->step + 1,
+                            ps->time + ps->dt, (long long)ps->step);
+    return granula__error(ctx, GRANULA_E_UNSTABLE,
+                          "%s: particle id %lld overlaps wall %lld by %g m (more than half its radius, or it passed "
+                          "through) at step %lld (t = %g s); state kept at step %lld",
+                          fn, idi, (long long)(-1 - wk->bad_other), wk->bad_value, (long long)ps->step + 1,
+                          ps->time + ps->dt, (long long)ps->step);
+  }
+  return granula__error(ctx, GRANULA_E_UNSTABLE,
+                        "%s: non-finite velocity or position of particle id %lld at step %lld (t = %g s); state kept at "
+                        "step %lld",
+                        fn, idi, (long long)ps->step + 1, ps->time + ps->dt, (long long)ps->step);
+}
+
 int granula__integrate(granula_particles *ps, int64_t nsteps) {
   static const char *fn = "granula_particles_step";
   granula_ctx *ctx = ps->ctx;
   for (int64_t step = 0; step < nsteps; step++) {
-    int st = granula__prepare(ps, fn);
+    int st = granula__prepare(ps, fn, 1, 0);
     if (st) return st;
     const int c = ps->cur, n = c ^ 1;
     pass_arg a = {ps, ps->has_fluid, 1};
@@ -368,7 +424,6 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
       st = granula__neighbor_rebuild(ps, fn);
       if (st) return st;
       if (ps->ntasks != nthreads_capped(ctx)) granula__partition(ps);
-      setup_forces(ps); /* the slots were re-sorted: fown etc. are recomputed */
       t0 = granula__now();
       for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time + ps->dt, ps->wall[w].pcur);
       reset_workers(ps);
@@ -383,6 +438,10 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
     double t1 = granula__now();
     ps->t_integ += t1 - t0;
     ps->kdt = ps->dt;
+    if (ps->rflag_dirty) {
+      memset(ps->rflag, 0, (size_t)ps->npairs + 1);
+      ps->rflag_dirty = 0;
+    }
     granula__parallel_for(ctx, ps->ntasks, 1, force_fn, &a);
     double t2 = granula__now();
     ps->t_force += t2 - t1;
@@ -390,29 +449,13 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
     ps->t_integ += granula__now() - t2;
     int bad = find_bad(ps);
     if (bad >= 0) {
-      const gr_worker *wk = &ps->workers[bad];
-      long long idi = (long long)ps->id[wk->bad_slot];
-      if (wk->bad_kind == 1) {
-        if (wk->bad_other >= 0)
-          return granula__error(ctx, GRANULA_E_UNSTABLE,
-                                "%s: runaway overlap %g m (more than half the smaller radius) between particles id %lld and "
-                                "id %lld at step %lld (t = %g s); state kept at step %lld",
-                                fn, wk->bad_value, idi, (long long)ps->id[wk->bad_other], (long long)ps->step + 1,
-                                ps->time + ps->dt, (long long)ps->step);
-        return granula__error(ctx, GRANULA_E_UNSTABLE,
-                              "%s: particle id %lld overlaps wall %lld by %g m (more than half its radius, or it passed "
-                              "through) at step %lld (t = %g s); state kept at step %lld",
-                              fn, idi, (long long)(-1 - wk->bad_other), wk->bad_value, (long long)ps->step + 1,
-                              ps->time + ps->dt, (long long)ps->step);
-      }
-      return granula__error(ctx, GRANULA_E_UNSTABLE,
-                            "%s: non-finite velocity or position of particle id %lld at step %lld (t = %g s); state kept at "
-                            "step %lld",
-                            fn, idi, (long long)ps->step + 1, ps->time + ps->dt, (long long)ps->step);
+      ps->contacts_valid = 0; /* the reactions are those of the rejected step */
+      return unstable_message(ps, fn, bad);
     }
     wall_forces(ps, n);
     ps->cur = n;
     ps->rbuf = n;
+    ps->contacts_valid = 1;
     ps->time += ps->dt;
     ps->step++;
   }
