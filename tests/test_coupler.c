@@ -463,6 +463,34 @@ START_TEST(api_errors_and_diagnostics) {
 }
 END_TEST
 
+START_TEST(empty_and_lost_particles) {
+  /* no particles at all: the fluid still steps; then a particle leaves the non-periodic box
+   * during an interval (the DEM removes it): the reaction matches the survivors by id */
+  const int64_t n[3] = {3, 3, 6};
+  const double lo[3] = {0, 0, 0}, hi[3] = {0.03, 0.03, 0.06};
+  const int per[3] = {0, 0, 0};
+  scene s;
+  scene_make(&s, n, lo, hi, 2650, 10, 1e-5, per, -G);
+  double top[3] = {0, 0, 0};
+  GR_OK(s.ctx, granula_grid_set_bc(s.g, 5, GRANULA_BC_PRESSURE, top));
+  GR_OK(s.ctx, granula_coupler_set_substeps(s.c, 10));
+  GR_OK(s.ctx, granula_coupler_step(s.c, 3));
+  double out[2];
+  GR_OK(s.ctx, granula_coupler_diagnostics(s.c, GRANULA_CDIAG_SOLID_VOLUME, out));
+  ck_assert(out[0] == 0 && out[1] == 0);
+  double pos[6] = {0.015, 0.015, 0.03, 0.012, 0.017, 0.0585}, vel[6] = {0, 0, 0, 0, 0, 2.0}, rad[2] = {1e-3, 1e-3};
+  int mats[2] = {s.mat, s.mat};
+  GR_OK(s.ctx, granula_particles_add(s.ps, 2, pos, vel, rad, mats, NULL));
+  GR_OK(s.ctx, granula_coupler_step(s.c, 20));
+  int64_t np;
+  GR_OK(s.ctx, granula_particles_count(s.ps, &np));
+  ck_assert_int_eq(np, 1);
+  GR_OK(s.ctx, granula_coupler_diagnostics(s.c, GRANULA_CDIAG_SOLID_VOLUME, out));
+  ck_assert_double_eq_tol(out[0], 4.0 / 3.0 * PI * 1e-9, 1e-21);
+  scene_free(&s);
+}
+END_TEST
+
 START_TEST(coupler_nomem) {
   /* every allocation failure in create/update/step gives GRANULA_E_NOMEM, leaks nothing and
    * leaves the handles usable */
@@ -524,6 +552,7 @@ Suite *granula_suite_coupler(void) {
   TCase *ta = tcase_create("api");
   tcase_set_timeout(ta, 120);
   tcase_add_test(ta, api_errors_and_diagnostics);
+  tcase_add_test(ta, empty_and_lost_particles);
   tcase_add_test(ta, coupler_nomem);
   suite_add_tcase(s, ta);
   return s;
