@@ -118,6 +118,29 @@ static void scene_free(scene *sc) {
 
 static double last_split[3], last_iters[2];
 
+/* ns per particle-step of the DEM alone with (drag != 0) or without the drag fields set: what
+ * the particle engine itself pays for the fluid forces */
+static double run_dem(int drag, long dem_steps, int reps) {
+  double best = INFINITY;
+  static double cc[NSED], uu[3 * NSED];
+  for (int i = 0; i < NSED; i++) cc[i] = 3e-4; /* a typical c of these grains, kg/s */
+  for (int r = 0; r < reps; r++) {
+    scene sc;
+    sed_scene(&sc, 0);
+    if (drag) {
+      CHECK(sc.ctx, granula_particles_set(sc.ps, GRANULA_P_DRAG_COEFF, 0, NSED, cc));
+      CHECK(sc.ctx, granula_particles_set(sc.ps, GRANULA_P_DRAG_VELOCITY, 0, NSED, uu));
+      CHECK(sc.ctx, granula_particles_set(sc.ps, GRANULA_P_EXTERNAL_FORCE, 0, NSED, uu));
+    }
+    CHECK(sc.ctx, granula_particles_step(sc.ps, 100));
+    double t0 = now();
+    CHECK(sc.ctx, granula_particles_step(sc.ps, dem_steps));
+    best = fmin(best, (now() - t0) / ((double)NSED * (double)dem_steps) * 1e9);
+    scene_free(&sc);
+  }
+  return best;
+}
+
 /* ns per particle-step */
 static double run_sed(int with_fluid, int interval, int mode, int method, long dem_steps, int reps) {
   double best = INFINITY;
@@ -215,21 +238,25 @@ int main(int argc, char **argv) {
 
   /* 2. coupled throughput */
   printf("\nsedimentation, %d spheres, 5x5x200 cells, %ld DEM steps of 1e-7 s:\n", NSED, dem_steps);
-  double dem = run_sed(0, 100, 0, 0, dem_steps, reps);
+  double dem = run_dem(0, dem_steps, reps), demd = run_dem(1, dem_steps, reps);
   printf("  DEM alone:                        %8.1f ns/particle-step\n", dem);
-  printf("  interval  mode        porosity   ns/particle-step  overhead vs DEM   time split DEM/fluid/coupling"
+  printf("  DEM alone with the drag fields:   %8.1f ns/particle-step (the particle engine's exact drag relaxation)\n",
+         demd);
+  printf("  interval  mode        porosity   ns/particle-step  overhead vs DEM (vs DEM+drag)   time split DEM/fluid/coupling"
          "   fluid iters (p, mom)\n");
   const int ints[3] = {10, 50, 100};
   for (int i = 0; i < 3; i++)
     for (int mode = 1; mode <= 2; mode++) {
       double t = run_sed(1, ints[i], mode, GRANULA_POROSITY_OVERLAP, dem_steps, reps);
       double sum = last_split[0] + last_split[1] + last_split[2];
-      printf("  %8d  %-10s  %-9s  %16.1f  %+14.1f%%   %4.0f%% / %4.0f%% / %4.0f%%          %3.0f, %3.0f\n", ints[i],
-             mode == 1 ? "sequential" : "concurrent", "overlap", t, 100 * (t / dem - 1), 100 * last_split[0] / sum,
-             100 * last_split[1] / sum, 100 * last_split[2] / sum, last_iters[0], last_iters[1]);
+      printf("  %8d  %-10s  %-9s  %16.1f  %+14.1f%% (%+7.1f%%)     %4.0f%% / %4.0f%% / %4.0f%%          %3.0f, %3.0f\n",
+             ints[i], mode == 1 ? "sequential" : "concurrent", "overlap", t, 100 * (t / dem - 1), 100 * (t / demd - 1),
+             100 * last_split[0] / sum, 100 * last_split[1] / sum, 100 * last_split[2] / sum, last_iters[0],
+             last_iters[1]);
     }
   double tc = run_sed(1, 100, 1, GRANULA_POROSITY_CENTROID, dem_steps, reps);
-  printf("  %8d  %-10s  %-9s  %16.1f  %+14.1f%%\n", 100, "sequential", "centroid", tc, 100 * (tc / dem - 1));
+  printf("  %8d  %-10s  %-9s  %16.1f  %+14.1f%% (%+7.1f%%)\n", 100, "sequential", "centroid", tc, 100 * (tc / dem - 1),
+         100 * (tc / demd - 1));
 
   /* 3. speed against error */
   printf("\nsingle-sphere settling to 0.2 s (D = 2 mm; error of the slip vs 0.2815 m/s):\n");
