@@ -484,8 +484,9 @@ typedef struct granula_coupler granula_coupler;
 
 /* Execution modes (granula_coupler_set_mode). */
 #define GRANULA_COUPLE_SEQUENTIAL 1 /* DEM sub-steps, then the fluid step. Default. */
-#define GRANULA_COUPLE_CONCURRENT 2 /* fluid step of exchange k on a second thread while the DEM
-                                       advances exchange k+1 with forces lagged by one exchange */
+#define GRANULA_COUPLE_CONCURRENT 2 /* the fluid step runs on a second thread while the DEM advances
+                                       the next interval; the fluid then uses the particle impulses
+                                       and porosity of one exchange earlier (a lag of one exchange) */
 
 /* Diagnostics (granula_coupler_diagnostics); number of doubles written in ().
  * All refer to the last exchange (call granula_coupler_update first if no
@@ -493,9 +494,11 @@ typedef struct granula_coupler granula_coupler;
  * particle, which for a coarse-grained parcel equals that of the real
  * grain it stands for (diameter D / alpha). */
 #define GRANULA_CDIAG_COURANT 1         /* (1) fluid Courant number max |u_i| dt_f / dx_i */
-#define GRANULA_CDIAG_RESPONSE_RATIO 2  /* (1) exchange interval dt_f over min tau_p (> 1: drag lags badly) */
+#define GRANULA_CDIAG_RESPONSE_RATIO 2  /* (1) exchange interval dt_f over min tau_p (> 1: the drag velocity is
+                                           stale over an interval; an accuracy, not a stability, limit) */
 #define GRANULA_CDIAG_STOKES_RANGE 3    /* (2) min, max particle Stokes number tau_p |u - v| / d_real */
-#define GRANULA_CDIAG_VOLUME_RATIO 4    /* (1) min over particles of V_cell / V_p (< ~5: use smoothing) */
+#define GRANULA_CDIAG_VOLUME_RATIO 4    /* (1) min over particles of V_cell / V_p (below ~240, i.e. D_mesh/D < 5,
+                                           the results depend on the mesh, thesis Fig. 6-9: consider smoothing) */
 #define GRANULA_CDIAG_POROSITY_RANGE 5  /* (2) min, max cell porosity after the clamp */
 #define GRANULA_CDIAG_SOLID_VOLUME 6    /* (2) solid volume deposited on the grid, total particle volume */
 #define GRANULA_CDIAG_REYNOLDS_RANGE 7  /* (2) min, max particle Reynolds number rho_f d_real |u - v| / mu */
