@@ -566,7 +566,8 @@ GRANULA_API int granula_coupler_set_periodic(granula_coupler *c, const int perio
 GRANULA_API int granula_coupler_update(granula_coupler *c);
 /* Advance ncfd_steps exchanges: each is `substeps` DEM steps and one fluid
  * step.  Errors of the engines (e.g. GRANULA_E_UNSTABLE) are passed on;
- * the state is then that of the last completed exchange. */
+ * each engine then holds its last good state (in concurrent mode the fluid
+ * may have completed the step that the DEM failed, or the reverse). */
 GRANULA_API int granula_coupler_step(granula_coupler *c, int64_t ncfd_steps);
 /* A diagnostic GRANULA_CDIAG_* of the last exchange into out. */
 GRANULA_API int granula_coupler_diagnostics(const granula_coupler *c, int quantity, double *out);

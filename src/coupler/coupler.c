@@ -33,7 +33,6 @@
 struct fluid_job {
   granula_coupler *c;
   double dt;
-  int use_src;
   int status;
 };
 
@@ -489,7 +488,7 @@ static int exchange_concurrent(granula_coupler *c) {
     memset(c->fsrc, 0, (size_t)c->ncells * 3 * sizeof *c->fsrc);
     memset(c->fbeta, 0, (size_t)c->ncells * sizeof *c->fbeta);
   }
-  struct fluid_job job = {c, c->dt_f, 1, GRANULA_OK};
+  struct fluid_job job = {c, c->dt_f, GRANULA_OK};
   pthread_t th;
   double t0 = wall();
   int threaded = pthread_create(&th, NULL, fluid_thread, &job) == 0;
