@@ -3,11 +3,12 @@
  * top), 5 x 5 x 200 cells, Table 6-3 contact parameters.  Once the grains settle at their
  * hindered velocity the fluid carries the whole buoyant weight of the suspension, so the excess
  * pore pressure at the base approaches (1 - n)(rho_s - rho_f) g H (the thesis: peak 0.18
- * rho_f g H for n = 0.89).  Prints the history; exit 1 if the plateau is off the analytic value
- * by more than 10% (the suspension is not yet uniform in height: grains near the top have
- * started to leave it).  The later phases (linear dissipation, deposit, segregation) need
+ * rho_f g H for n = 0.89).  Prints the history; exit 1 if the mean over the plateau
+ * (t >= 0.06 s, when the mean settling velocity is within ~5% of its hindered value) is off the
+ * analytic value by more than 10% (grains have begun to clear the top and reach the floor, and
+ * the base-cell pressure fluctuates by ~+-7% with the arrival of grains on the floor).  The later phases (linear dissipation, deposit, segregation) need
  * ~5 s of simulated time (1e8 DEM steps) and are not run here.
- * Usage: coupler_sedimentation [t_end = 0.06 s] [dt_dem = 2e-7] [interval = 50] */
+ * Usage: coupler_sedimentation [t_end = 0.1 s] [dt_dem = 2e-7] [interval = 50] */
 #include "granula.h"
 
 #include <math.h>
@@ -34,7 +35,7 @@ static double urand(unsigned long long *s) {
 }
 
 int main(int argc, char **argv) {
-  const double t_end = argc > 1 ? atof(argv[1]) : 0.06, dt = argc > 2 ? atof(argv[2]) : 2e-7;
+  const double t_end = argc > 1 ? atof(argv[1]) : 0.1, dt = argc > 2 ? atof(argv[2]) : 2e-7;
   const int interval = argc > 3 ? atoi(argv[3]) : 50;
   const double W = 0.025, H = 1.0, RHO = 1000, RS = 2650, G = 9.81;
   static double pos[3 * N], rad[N];
@@ -96,7 +97,8 @@ int main(int argc, char **argv) {
   static double p[5 * 5 * 200], v[3 * N];
   const double dtf = dt * interval, hz = H / 200;
   const int per_print = (int)lround(0.005 / dtf);
-  double plateau = 0, t = 0, wall_s = 0;
+  double plateau = 0, t = 0, wall_s = 0, psum = 0;
+  int pn = 0;
   for (int k = 0; t < t_end - 1e-12; k++) {
     CHECK(ctx, granula_coupler_step(c, per_print));
     t += per_print * dtf;
@@ -114,10 +116,13 @@ int main(int argc, char **argv) {
     printf("  %6.3f   %24.4f   %14.4f   %13.3g   %6.1f\n", t, excess, vz, cour, wall_s);
     fflush(stdout);
     plateau = fmax(plateau, excess);
+    if (t >= 0.06 - 1e-9) psum += excess, pn++;
   }
-  int bad = fabs(plateau / analytic - 1) > 0.10;
-  printf("%s: peak base excess %.4f rho_f g H vs analytic %.4f (%+.1f%%); thesis 0.18 at n = 0.89\n",
-         bad ? "FAIL" : "PASS", plateau, analytic, 100 * (plateau / analytic - 1));
+  double mean = pn ? psum / pn : 0.0;
+  int bad = !pn || fabs(mean / analytic - 1) > 0.10;
+  printf("%s: base excess over t >= 0.06 s: mean %.4f, peak %.4f rho_f g H vs analytic %.4f (mean %+.1f%%); "
+         "thesis 0.18 at n = 0.89\n",
+         bad ? "FAIL" : "PASS", mean, plateau, analytic, 100 * (mean / analytic - 1));
   granula_coupler_destroy(c);
   granula_grid_destroy(g);
   granula_particles_destroy(ps);
