@@ -189,7 +189,8 @@ typedef struct granula_particles granula_particles;
 #define GRANULA_P_POSITION 1       /* 3 per particle */
 #define GRANULA_P_VELOCITY 2       /* 3 */
 #define GRANULA_P_OMEGA 3          /* 3, angular velocity, rad/s */
-#define GRANULA_P_FORCE 4          /* 3, total force of the last step (read only) */
+#define GRANULA_P_FORCE 4          /* 3, contact + gravity + external force of the last step (read only;
+                                      the drag is in GRANULA_P_FLUID_FORCE) */
 #define GRANULA_P_TORQUE 5         /* 3, total torque of the last step (read only) */
 #define GRANULA_P_RADIUS 6         /* 1 */
 #define GRANULA_P_MASS 7           /* 1 (read only; from radius and density) */
@@ -263,7 +264,9 @@ GRANULA_API int granula_particles_add(granula_particles *ps, size_t n, const dou
                                       const double *radius, const int *mat, int64_t *ids_out);
 /* Remove particles by id (their contacts go with them). */
 GRANULA_API int granula_particles_remove(granula_particles *ps, size_t n, const int64_t *ids);
-/* Fix (fixed != 0) or free particles by id.  A fixed particle never moves. */
+/* Fix (fixed != 0) or free particles by id.  A fixed particle never moves:
+ * its velocity and spin are zero (setting them is ignored), it has no wall
+ * contacts and no contact with another fixed particle. */
 GRANULA_API int granula_particles_set_fixed(granula_particles *ps, size_t n, const int64_t *ids, int fixed);
 
 /* Plane wall through point with the given normal; particles interact with
@@ -300,7 +303,10 @@ GRANULA_API int granula_particles_measure(const granula_particles *ps, int quant
 #define GRANULA_CONTACT_DATA 12
 GRANULA_API int granula_particles_get_contacts(const granula_particles *ps, int64_t first, int64_t count,
                                                int64_t *ids, double *data);
-/* min over particles of sqrt(m / K_n) (linear), or the Hertz equivalent. */
+/* min over free particles of sqrt(m / K_n), K_n the largest pair stiffness of
+ * the particle's material (linear law), or of the Rayleigh time
+ * pi R sqrt(rho/G) / (0.1631 nu + 0.8766) (Hertz-Mindlin); INFINITY if there
+ * are no free particles.  granula_particles_step refuses dt above it. */
 GRANULA_API int granula_particles_critical_timestep(const granula_particles *ps, double *dt);
 
 /* ---- particles: end ---- */
@@ -373,14 +379,14 @@ typedef struct granula_grid granula_grid;
 #define GRANULA_GM_MOMENTUM 7         /* (3) sum over faces of rho n u_d V_face, kg m/s */
 #define GRANULA_GM_MASS 8             /* (1) sum of rho n V, kg */
 #define GRANULA_GM_PRESSURE_RESIDUAL 9 /* (1) final |r|_2 / |b|_2 of the last pressure solve */
-#define GRANULA_GM_MOMENTUM_ITERS 10  /* (1) momentum-predictor sweeps of the last step */
+#define GRANULA_GM_MOMENTUM_ITERS 10  /* (1) momentum-predictor sweeps of the last step (max over components) */
 
 /* Solver parameters (granula_grid_set_param / get_param). */
 #define GRANULA_GP_PISO_CORRECTORS 1  /* pressure correctors per step, 2..20 (default 2) */
 #define GRANULA_GP_PRESSURE_RTOL 2    /* stop when |r|_2 <= rtol max(|b|_2, |r_0|_2) (or at the round-off */
                                       /* floor 1e-13 of the flux sizes), in [1e-14, 1e-2] (default 1e-9) */
 #define GRANULA_GP_PRESSURE_MAXITER 3 /* MG-PCG iterations per solve, 1..10000 (default 200) */
-#define GRANULA_GP_MOMENTUM_RTOL 4    /* predictor sweeps stop at |r| <= rtol |r0|, (default 1e-8) */
+#define GRANULA_GP_MOMENTUM_RTOL 4    /* predictor sweeps stop at |r| <= rtol |r0|, [1e-14, 0.1] (default 1e-8) */
 #define GRANULA_GP_MOMENTUM_MAXITER 5 /* max red-black Gauss-Seidel sweeps (default 100) */
 #define GRANULA_GP_COURANT_MAX 6      /* step refused above this Courant number, (0, 10] (default 1) */
 #define GRANULA_GP_CONVECTION 7       /* GRANULA_CONV_UPWIND or GRANULA_CONV_VAN_LEER (default) */
@@ -419,9 +425,9 @@ GRANULA_API int granula_grid_get_param(const granula_grid *g, int key, double *v
  * or a runaway velocity returns GRANULA_E_UNSTABLE, a pressure solve that
  * misses its tolerance GRANULA_E_CONVERGENCE; either way the fields are
  * rolled back to the last completed step, which stays readable.
- * Convection and viscosity are implicit; with 2 correctors keep the viscous
- * number nu dt / h^2 below ~100 on strongly anisotropic cells (or raise
- * GRANULA_GP_PISO_CORRECTORS), see docs/theory-fluid.md. */
+ * Convection and viscosity are implicit; on strongly anisotropic cells
+ * (aspect ratio >> 1) keep the viscous number nu dt / h_min^2 below ~80,
+ * see docs/theory-fluid.md. */
 GRANULA_API int granula_grid_step(granula_grid *g, int64_t nsteps);
 /* Copy a whole field out / in (ncells * components doubles, x fastest).
  * set validates every value (porosity in (0, 1], beta >= 0, all finite)

@@ -53,10 +53,7 @@ static int slot_arrays(granula_particles *ps, gr_arr *a) {
   A(ps->id, sizeof(int64_t));
   A(ps->fixed, 1);
   A(ps->xbuild, 3 * sizeof(double));
-  A(ps->fown, 3 * sizeof(double));
-  A(ps->town, 3 * sizeof(double));
-  A(ps->dstep, sizeof(double));
-  A(ps->wstep, sizeof(double));
+  A(ps->own, 8 * sizeof(double));
   A(ps->ncontact, sizeof(int));
   A(ps->rank_id, sizeof(int64_t));
   if (ps->has_fluid) {
@@ -76,7 +73,8 @@ static int slot_arrays(granula_particles *ps, gr_arr *a) {
  * capacity unchanged. */
 int granula__ps_grow_all(granula_particles *ps, int64_t need) {
   if (need <= ps->cap_all && ps->x[0]) return GRANULA_OK;
-  int64_t nc = ps->cap_all > 0 ? ps->cap_all : 64;
+  /* first allocation: the request plus room for periodic ghosts; later 1.5x */
+  int64_t nc = ps->cap_all > 0 ? ps->cap_all : need + need / 8 + 64;
   while (nc < need) nc = nc + nc / 2 + 64;
   gr_arr a[GR_MAXARR];
   int na = slot_arrays(ps, a);
@@ -128,7 +126,7 @@ static int ensure_fluid(granula_particles *ps) {
 }
 
 /* Permute local slots: new slot s holds old slot perm[s].  scratch must hold
- * nlocal * 32 bytes. */
+ * nlocal * 64 bytes (the largest element). */
 void granula__ps_permute(granula_particles *ps, const int64_t *perm, void *scratch);
 void granula__ps_permute(granula_particles *ps, const int64_t *perm, void *scratch) {
   gr_arr a[GR_MAXARR];
@@ -196,9 +194,17 @@ int granula_particles_create(granula_ctx *ctx, granula_particles **out) {
   return GRANULA_OK;
 }
 
+int granula__particles_use(granula_particles *ps, int delta) {
+  ps->users += delta;
+  return ps->users;
+}
+
 int granula_particles_destroy(granula_particles *ps) {
   if (!ps) return GRANULA_OK;
   granula_ctx *ctx = ps->ctx;
+  if (ps->users > 0)
+    return granula__error(ctx, GRANULA_E_STATE, "granula_particles_destroy: %d coupler(s) still use this particle system",
+                          ps->users);
   gr_arr a[GR_MAXARR];
   int na = slot_arrays(ps, a);
   for (int i = 0; i < na; i++) granula__free(ctx, *a[i].p);
