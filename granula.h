@@ -528,13 +528,13 @@ GRANULA_API int granula_drag_particle(granula_ctx *ctx, int model, int cd_law, d
                                       double n, double w, double *c);
 
 /* Create a coupler of the particle system ps and the grid g.  Both are
- * borrowed, not copied: they must outlive the coupler, and while it lives
- * the host must not destroy them (prevented by design only: the particle
- * and grid destructors cannot see the coupler; see docs/theory-coupling.md).
- * The coupling fields of every particle (GRANULA_P_EXTERNAL_FORCE,
- * GRANULA_P_DRAG_COEFF, GRANULA_P_DRAG_VELOCITY) and the grid's porosity,
- * source and exchange fields are owned by the coupler from now on.
- * On failure *c is NULL. */
+ * borrowed, not copied: they must outlive the coupler.  While it lives,
+ * granula_particles_destroy(ps) is refused with GRANULA_E_STATE; the grid
+ * has no such guard yet, so not destroying g first is the host's duty
+ * (prevented by design only).  The coupling fields of every particle
+ * (GRANULA_P_EXTERNAL_FORCE, GRANULA_P_DRAG_COEFF, GRANULA_P_DRAG_VELOCITY)
+ * and the grid's porosity, source and exchange fields are owned by the
+ * coupler from now on.  On failure *c is NULL. */
 GRANULA_API int granula_coupler_create(granula_ctx *ctx, granula_particles *ps, granula_grid *g,
                                        granula_coupler **c);
 /* Destroy (NULL accepted).  Resets the particles' coupling fields to zero. */

@@ -30,6 +30,10 @@
 
 #define PI 3.14159265358979323846
 
+/* the particle engine's use count of borrowed systems (src/particles/particles.c): while > 0,
+ * granula_particles_destroy refuses with GRANULA_E_STATE */
+int granula__particles_use(granula_particles *ps, int delta);
+
 struct fluid_job {
   granula_coupler *c;
   double dt;
@@ -332,6 +336,7 @@ int granula_coupler_create(granula_ctx *ctx, granula_particles *ps, granula_grid
   for (size_t i = 0; i < sizeof f3 / sizeof *f3; i++)
     if (grow_d(ctx, f3[i], 3 * nc)) goto nomem;
   granula__ctx_retain(ctx);
+  granula__particles_use(ps, +1);
   *out = c;
   return GRANULA_OK;
 nomem:
@@ -368,6 +373,7 @@ int granula_coupler_destroy(granula_coupler *c) {
     }
   }
   granula_ctx *ctx = c->ctx;
+  if (retained) granula__particles_use(c->ps, -1);
   free_all(c);
   if (retained) granula__ctx_release(ctx);
   return GRANULA_OK;
