@@ -135,6 +135,30 @@ GP_COURANT_MAX = 6
 GP_CONVECTION = 7
 CONV_UPWIND = 1
 CONV_VAN_LEER = 2
+DRAG_NONE = 1
+DRAG_STOKES = 2
+DRAG_DIFELICE_THESIS = 3
+DRAG_DIFELICE = 4
+DRAG_ERGUN_WENYU = 5
+CD_BROWN_LAWLER = 1
+CD_DALLAVALLE = 2
+CD_SCHILLER_NAUMANN = 3
+POROSITY_CENTROID = 1
+POROSITY_OVERLAP = 2
+COUPLE_SEQUENTIAL = 1
+COUPLE_CONCURRENT = 2
+CDIAG_COURANT = 1
+CDIAG_RESPONSE_RATIO = 2
+CDIAG_STOKES_RANGE = 3
+CDIAG_VOLUME_RATIO = 4
+CDIAG_POROSITY_RANGE = 5
+CDIAG_SOLID_VOLUME = 6
+CDIAG_REYNOLDS_RANGE = 7
+CDIAG_EXCHANGES = 8
+CDIAG_TIME = 9
+CDIAG_MIN_RESPONSE_TIME = 10
+CDIAG_TIMING = 11
+CDIAG_PENDING_MOMENTUM = 12
 PSD_BY_NUMBER = 1
 PSD_BY_MASS = 2
 TX_SXX = 0
@@ -221,6 +245,20 @@ _PROTOTYPES = {
     'granula_grid_measure': ('int', ('h', 'int', 'double*', )),
     'granula_grid_get_geometry': ('int', ('h', 'int64*', 'double*', 'double*', 'double*', )),
     'granula_grid_boundary_flux': ('int', ('h', 'int', 'double*', )),
+    'granula_drag_coefficient': ('int', ('h', 'int', 'double', 'double*', )),
+    'granula_drag_particle': ('int', ('h', 'int', 'int', 'double', 'double', 'double', 'double', 'double', 'double*', )),
+    'granula_coupler_create': ('int', ('h', 'h', 'h', 'hp', )),
+    'granula_coupler_destroy': ('int', ('h', )),
+    'granula_coupler_set_drag': ('int', ('h', 'int', )),
+    'granula_coupler_set_cd': ('int', ('h', 'int', )),
+    'granula_coupler_set_porosity': ('int', ('h', 'int', 'double', 'double', )),
+    'granula_coupler_set_substeps': ('int', ('h', 'int', )),
+    'granula_coupler_set_mode': ('int', ('h', 'int', )),
+    'granula_coupler_set_fluid': ('int', ('h', 'double', 'double', )),
+    'granula_coupler_set_periodic': ('int', ('h', 'int*', )),
+    'granula_coupler_update': ('int', ('h', )),
+    'granula_coupler_step': ('int', ('h', 'int64', )),
+    'granula_coupler_diagnostics': ('int', ('h', 'int', 'double*', )),
     'granula_psd_create_table': ('int', ('h', 'size', 'double*', 'double*', 'int', 'int64', 'hp', )),
     'granula_psd_create_uniform': ('int', ('h', 'double', 'double', 'int64', 'hp', )),
     'granula_psd_destroy': ('int', ('h', )),
