@@ -399,7 +399,8 @@ typedef struct granula_grid granula_grid;
  * n = 1, no source, beta = 0.  All memory of the solver is allocated here. */
 GRANULA_API int granula_grid_create(granula_ctx *ctx, const int64_t n[3], const double lo[3], const double hi[3],
                                     granula_grid **g);
-/* Destroy (NULL accepted). */
+/* Destroy (NULL accepted).  Refused with GRANULA_E_STATE while a coupler
+ * uses the grid. */
 GRANULA_API int granula_grid_destroy(granula_grid *g);
 /* Fluid density (kg/m^3) and dynamic viscosity (Pa s), both finite and > 0. */
 GRANULA_API int granula_grid_set_fluid(granula_grid *g, double density, double viscosity);
@@ -529,9 +530,8 @@ GRANULA_API int granula_drag_particle(granula_ctx *ctx, int model, int cd_law, d
 
 /* Create a coupler of the particle system ps and the grid g.  Both are
  * borrowed, not copied: they must outlive the coupler.  While it lives,
- * granula_particles_destroy(ps) is refused with GRANULA_E_STATE; the grid
- * has no such guard yet, so not destroying g first is the host's duty
- * (prevented by design only).  The coupling fields of every particle
+ * granula_particles_destroy(ps) and granula_grid_destroy(g) are refused
+ * with GRANULA_E_STATE.  The coupling fields of every particle
  * (GRANULA_P_EXTERNAL_FORCE, GRANULA_P_DRAG_COEFF, GRANULA_P_DRAG_VELOCITY)
  * and the grid's porosity, source and exchange fields are owned by the
  * coupler from now on.  On failure *c is NULL. */

@@ -455,6 +455,8 @@ START_TEST(api_errors_and_diagnostics) {
   ck_assert_int_eq(granula_coupler_step(s.c, 1), GRANULA_E_STATE);
   /* the particle system cannot be destroyed while the coupler borrows it */
   ck_assert_int_eq(granula_particles_destroy(s.ps), GRANULA_E_STATE);
+  /* nor the grid */
+  ck_assert_int_eq(granula_grid_destroy(s.g), GRANULA_E_STATE);
   /* destroying the coupler hands the particles back without fluid forces */
   GR_OK(s.ctx, granula_coupler_destroy(s.c));
   s.c = NULL;

@@ -33,6 +33,7 @@
 /* the particle engine's use count of borrowed systems (src/particles/particles.c): while > 0,
  * granula_particles_destroy refuses with GRANULA_E_STATE */
 int granula__particles_use(granula_particles *ps, int delta);
+int granula__grid_use(granula_grid *g, int delta);
 
 struct fluid_job {
   granula_coupler *c;
@@ -337,6 +338,7 @@ int granula_coupler_create(granula_ctx *ctx, granula_particles *ps, granula_grid
     if (grow_d(ctx, f3[i], 3 * nc)) goto nomem;
   granula__ctx_retain(ctx);
   granula__particles_use(ps, +1);
+  granula__grid_use(g, +1);
   *out = c;
   return GRANULA_OK;
 nomem:
@@ -373,7 +375,10 @@ int granula_coupler_destroy(granula_coupler *c) {
     }
   }
   granula_ctx *ctx = c->ctx;
-  if (retained) granula__particles_use(c->ps, -1);
+  if (retained) {
+    granula__particles_use(c->ps, -1);
+    granula__grid_use(c->g, -1);
+  }
   free_all(c);
   if (retained) granula__ctx_release(ctx);
   return GRANULA_OK;

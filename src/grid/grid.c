@@ -233,9 +233,16 @@ int granula_grid_create(granula_ctx *ctx, const int64_t n[3], const double lo[3]
   return GRANULA_OK;
 }
 
+int granula__grid_use(granula_grid *g, int delta) {
+  g->users += delta;
+  return g->users;
+}
+
 int granula_grid_destroy(granula_grid *g) {
   if (!g) return GRANULA_OK;
   granula_ctx *ctx = g->ctx;
+  if (g->users > 0)
+    return granula__error(ctx, GRANULA_E_STATE, "granula_grid_destroy: %d coupler(s) still use this grid", g->users);
   grid_free(g);
   granula__ctx_release(ctx);
   return GRANULA_OK;

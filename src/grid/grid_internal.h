@@ -43,6 +43,7 @@ typedef struct grid_level {
 
 struct granula_grid {
   granula_ctx *ctx;
+  int users; /* couplers borrowing this grid (granula__grid_use) */
   int64_t n[3], N[3], s[3];
   size_t ntot;
   int64_t nrows; /* n1 * n2 */
@@ -126,5 +127,9 @@ void granula__keps_init(granula_grid *g);
 void granula__keps_step(granula_grid *g);
 void granula__keps_viscosity(granula_grid *g);
 double granula__wall_ustar(double up, double y, double nu, double kappa);
+
+/* Register (+1) or release (-1) a coupler that borrows the grid;
+ * granula_grid_destroy refuses while the count is positive. */
+int granula__grid_use(granula_grid *g, int delta);
 
 #endif
