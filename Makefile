@@ -177,8 +177,10 @@ $(B)/validate/%: tests/validate/%.c $(STATIC)
 	@mkdir -p $(dir $@)
 	$(CC) -std=c11 -D_POSIX_C_SOURCE=200809L $(OPT) -Wall -Wextra -I. -Isrc $< -o $@ $(STATIC) $(LIBS)
 
+# Every validation run goes to the end, then the failures are listed.
 validate: deps-validate $(VALIDATES)
-	@for v in $(VALIDATES); do echo "== $$v"; $$v || exit 1; done
+	@fail=""; for v in $(VALIDATES); do echo "== $$v"; $$v || fail="$$fail $$(basename $$v)"; done; \
+	 if [ -n "$$fail" ]; then echo "validate: FAILED:$$fail"; exit 1; else echo "validate: all passed"; fi
 
 clean:
 	rm -rf $(B)
