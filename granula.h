@@ -456,6 +456,52 @@ typedef size_t (*granula_read_fn)(void *user, void *buf, size_t n);
 
 /* ---- io: end ---- */
 
+/* ---- checkpoint: begin ---- */
+
+/* Checkpoint and restart (docs/restart.md).  A checkpoint is a versioned,
+ * self-describing stream: a 16-byte header ("GRNLCKPT", format major and
+ * minor, kind), a zlib-compressed sequence of CRC-32-checked chunks, and a
+ * CRC-32 of the whole.  It holds everything the next step depends on, so
+ * that N steps give bitwise the same state as N/2 steps, save, load into a
+ * fresh handle, N/2 steps.  Numbers are stored little-endian with their
+ * exact bits: a checkpoint written on one host restarts bitwise on another
+ * of the same floating-point behaviour.
+ *
+ * Save streams through a write callback (called many times, with blocks of
+ * at most 16 KiB); load pulls through a read callback and expects the
+ * checkpoint to be all the callback delivers (data after it is an error).
+ * Load parses the whole stream into new memory first and only then replaces
+ * the target's state, so a failed load (truncated, corrupted, foreign or
+ * newer-major stream: GRANULA_E_FORMAT with a message naming what is wrong;
+ * GRANULA_E_IO if the callback failed; GRANULA_E_NOMEM) leaves the target
+ * exactly as it was.  Load needs memory for a second copy of the state.
+ * Streams of an older or newer minor version of the same major load (chunks
+ * and fields a reader does not know are skipped). */
+#define GRANULA_CHECKPOINT_FORMAT_MAJOR 1
+#define GRANULA_CHECKPOINT_FORMAT_MINOR 0
+
+/* Save the complete state of a fluid grid: geometry, fluid properties,
+ * gravity, boundary conditions, turbulence model, solver parameters, dt,
+ * time, step, every field (face velocities, pressure, porosity and the
+ * porosity of the last completed step, sources, exchange coefficient, k and
+ * epsilon) and the diagnostics of the last step.  The grid is not changed.
+ * Returns GRANULA_E_IO if the write callback fails. */
+GRANULA_API int granula_grid_save(const granula_grid *g, granula_write_fn write, void *user);
+/* Load a grid checkpoint into g, which must have the same number of cells
+ * and the same box (bit for bit) as the grid that was saved: otherwise
+ * GRANULA_E_FORMAT (an incompatible stream) and g is unchanged.  Everything
+ * else (fluid, BCs, turbulence model, parameters, fields, time) is replaced
+ * by the checkpoint's. */
+GRANULA_API int granula_grid_load(granula_grid *g, granula_read_fn read, void *user);
+/* The same through a file: save writes "path.tmp" and renames it over path
+ * only when complete, so a failed save leaves an existing checkpoint
+ * intact.  GRANULA_E_IO (message with the system's reason) if the file
+ * cannot be opened, written or renamed. */
+GRANULA_API int granula_grid_save_file(const granula_grid *g, const char *path);
+GRANULA_API int granula_grid_load_file(granula_grid *g, const char *path);
+
+/* ---- checkpoint: end ---- */
+
 #ifdef __cplusplus
 }
 #endif

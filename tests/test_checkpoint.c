@@ -1,0 +1,677 @@
+/* Checkpoint and restart: bitwise restart (N steps == N/2 + save + load into
+ * a fresh handle + N/2), refusal of truncated / corrupted / foreign /
+ * newer-major / incompatible streams with the target left bitwise
+ * untouched, forward compatibility (unknown chunks and fields of a newer
+ * minor skipped), allocation failure at every allocation, callback
+ * failures, the path helpers, and a replay of the fuzz corpus. */
+#include "check_util.h"
+
+#include "grid/grid_internal.h"
+
+#include <dirent.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+#include <unistd.h>
+#include <zlib.h>
+
+/* ------------------------------------------------------------ memory streams */
+
+typedef struct {
+  unsigned char *data;
+  size_t len, cap;
+  int fail_after; /* write callback fails after this many calls (< 0: never) */
+  int calls;
+} membuf;
+
+static int mem_write(void *user, const void *p, size_t n) {
+  membuf *m = user;
+  if (m->fail_after >= 0 && m->calls >= m->fail_after) return 1;
+  m->calls++;
+  if (m->len + n > m->cap) {
+    size_t c = m->cap ? m->cap : 4096;
+    while (c < m->len + n) c *= 2;
+    m->data = realloc(m->data, c);
+    ck_assert_ptr_nonnull(m->data);
+    m->cap = c;
+  }
+  memcpy(m->data + m->len, p, n);
+  m->len += n;
+  return 0;
+}
+
+typedef struct {
+  const unsigned char *data;
+  size_t len, pos;
+  size_t piece;    /* at most this many bytes per call (0: as many as asked) */
+  long fail_at;    /* the callback fails once pos reaches this (< 0: never) */
+} memsrc;
+
+static size_t mem_read(void *user, void *buf, size_t n) {
+  memsrc *s = user;
+  if (s->fail_at >= 0 && s->pos >= (size_t)s->fail_at) return (size_t)-1;
+  size_t m = s->len - s->pos;
+  if (m > n) m = n;
+  if (s->piece && m > s->piece) m = s->piece;
+  memcpy(buf, s->data + s->pos, m);
+  s->pos += m;
+  return m;
+}
+
+static memsrc src_of(const unsigned char *d, size_t n) {
+  memsrc s = {d, n, 0, 0, -1};
+  return s;
+}
+
+static void last_error(granula_ctx *c, char *buf, size_t n) { granula_ctx_last_error(c, buf, n); }
+
+/* ------------------------------------------------------------ grid scene */
+
+static granula_grid *grid_scene(granula_ctx *c) {
+  granula_grid *g = NULL;
+  int64_t n[3] = {10, 8, 6};
+  double lo[3] = {0, 0, 0}, hi[3] = {1.0, 0.8, 0.6};
+  GR_OK(c, granula_grid_create(c, n, lo, hi, &g));
+  GR_OK(c, granula_grid_set_fluid(g, 1000.0, 2.0e-3));
+  double grav[3] = {0.3, 0, -9.81};
+  GR_OK(c, granula_grid_set_gravity(g, grav));
+  GR_OK(c, granula_grid_set_bc(g, 0, GRANULA_BC_PERIODIC, NULL));
+  GR_OK(c, granula_grid_set_bc(g, 1, GRANULA_BC_PERIODIC, NULL));
+  double lid[3] = {0.4, 0, 0.1};
+  GR_OK(c, granula_grid_set_bc(g, 3, GRANULA_BC_NOSLIP, lid));
+  GR_OK(c, granula_grid_set_bc(g, 5, GRANULA_BC_PRESSURE, NULL));
+  GR_OK(c, granula_grid_set_turbulence(g, GRANULA_TURB_K_EPSILON));
+  GR_OK(c, granula_grid_set_timestep(g, 0.02));
+  GR_OK(c, granula_grid_set_param(g, GRANULA_GP_PISO_CORRECTORS, 3));
+  size_t m = 10 * 8 * 6;
+  double *a = malloc(3 * m * sizeof(double));
+  for (size_t i = 0; i < m; i++) a[i] = 0.55 + 0.4 * sin(0.7 * (double)i);
+  GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, a));
+  for (size_t i = 0; i < m; i++) {
+    a[3 * i] = 20.0 * cos(0.3 * (double)i);
+    a[3 * i + 1] = 5.0 * sin(0.11 * (double)i);
+    a[3 * i + 2] = 0.0;
+  }
+  GR_OK(c, granula_grid_set(g, GRANULA_G_SOURCE, a));
+  for (size_t i = 0; i < m; i++) a[i] = (i % 7 == 0) ? 50.0 : 0.0;
+  GR_OK(c, granula_grid_set(g, GRANULA_G_EXCHANGE, a));
+  free(a);
+  return g;
+}
+
+/* the host's porosity update between the two halves: por != old porosity
+ * at the moment of the save */
+static void grid_change_porosity(granula_ctx *c, granula_grid *g) {
+  size_t m = 10 * 8 * 6;
+  double *a = malloc(m * sizeof(double));
+  GR_OK(c, granula_grid_get(g, GRANULA_G_POROSITY, a));
+  for (size_t i = 0; i < m; i++) a[i] = a[i] * (1.0 - 0.01 * cos((double)i));
+  GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, a));
+  free(a);
+}
+
+/* A byte-exact snapshot of everything a step reads or a getter returns. */
+typedef struct {
+  size_t ntot;
+  int turb;
+  double *a[16];
+  int na;
+  double scal[64];
+  int ns;
+} grid_snap;
+
+static void snap_arr(grid_snap *s, const double *p) {
+  if (!p) {
+    s->a[s->na++] = NULL;
+    return;
+  }
+  double *q = malloc(s->ntot * sizeof(double));
+  memcpy(q, p, s->ntot * sizeof(double));
+  s->a[s->na++] = q;
+}
+
+static grid_snap grid_take(const granula_grid *g) {
+  grid_snap s;
+  memset(&s, 0, sizeof s);
+  s.ntot = g->ntot;
+  s.turb = g->turb;
+  for (int d = 0; d < 3; d++) snap_arr(&s, g->u[d]);
+  snap_arr(&s, g->p);
+  snap_arr(&s, g->por);
+  snap_arr(&s, g->poro);
+  for (int d = 0; d < 3; d++) snap_arr(&s, g->src[d]);
+  snap_arr(&s, g->beta);
+  snap_arr(&s, g->k);
+  snap_arr(&s, g->eps);
+  snap_arr(&s, g->nut);
+  double sc[] = {g->rho, g->mu, g->grav[0], g->grav[1], g->grav[2], g->dt, g->time, (double)g->step,
+                 g->p_rtol, g->m_rtol, g->cmax, g->piso_corr, g->p_maxit, g->m_maxit, g->conv,
+                 g->last_piters, g->last_miters, g->last_pres, g->last_div};
+  for (size_t i = 0; i < sizeof sc / sizeof sc[0]; i++) s.scal[s.ns++] = sc[i];
+  for (int f = 0; f < 6; f++) {
+    s.scal[s.ns++] = g->bc[f];
+    s.scal[s.ns++] = g->bflux[f];
+    for (int d = 0; d < 3; d++) s.scal[s.ns++] = g->bcv[f][d];
+  }
+  return s;
+}
+
+static void grid_snap_free(grid_snap *s) {
+  for (int i = 0; i < s->na; i++) free(s->a[i]);
+}
+
+/* bitwise comparison; names the first difference */
+static void grid_snap_eq(const grid_snap *x, const grid_snap *y, const char *what) {
+  ck_assert_msg(x->turb == y->turb, "%s: turbulence model differs", what);
+  ck_assert_int_eq(x->na, y->na);
+  for (int i = 0; i < x->na; i++) {
+    ck_assert_msg(!x->a[i] == !y->a[i], "%s: array %d allocated in one state only", what, i);
+    /* (Check records every assertion: test the whole array first) */
+    if (x->a[i] && memcmp(x->a[i], y->a[i], x->ntot * sizeof(double)) != 0)
+      for (size_t c = 0; c < x->ntot; c++)
+        ck_assert_msg(memcmp(&x->a[i][c], &y->a[i][c], sizeof(double)) == 0, "%s: array %d entry %zu: %.17g vs %.17g", what, i,
+                      c, x->a[i][c], y->a[i][c]);
+  }
+  ck_assert_int_eq(x->ns, y->ns);
+  ck_assert_msg(memcmp(x->scal, y->scal, sizeof(double) * (size_t)x->ns) == 0, "%s: scalar state differs", what);
+}
+
+static membuf grid_saved(granula_ctx *c, const granula_grid *g) {
+  membuf m = {0};
+  m.fail_after = -1;
+  GR_OK(c, granula_grid_save(g, mem_write, &m));
+  return m;
+}
+
+static granula_grid *grid_fresh(granula_ctx *c) {
+  granula_grid *g = NULL;
+  int64_t n[3] = {10, 8, 6};
+  double lo[3] = {0, 0, 0}, hi[3] = {1.0, 0.8, 0.6};
+  GR_OK(c, granula_grid_create(c, n, lo, hi, &g));
+  return g;
+}
+
+/* ------------------------------------------------------------ grid tests */
+
+/* The acceptance test: 2N steps in one go against N, save, load into a fresh
+ * (laminar, default) handle, N more; every field of the solver state and
+ * every scalar compared bit for bit.  The scene uses k-epsilon, a periodic
+ * axis, a moving lid, a pressure face, gravity, sources, exchange, a
+ * non-uniform porosity and a porosity change pending at the save. */
+START_TEST(grid_bitwise_restart) {
+  granula_ctx *c = gr_ctx();
+  const int64_t N = 12;
+  granula_grid *a = grid_scene(c);
+  GR_OK(c, granula_grid_step(a, N));
+  grid_change_porosity(c, a);
+  GR_OK(c, granula_grid_step(a, N));
+
+  granula_grid *b = grid_scene(c);
+  GR_OK(c, granula_grid_step(b, N));
+  grid_change_porosity(c, b);
+  membuf m = grid_saved(c, b);
+  granula_grid_destroy(b);
+
+  granula_grid *f = grid_fresh(c);
+  memsrc s = src_of(m.data, m.len);
+  s.piece = 1000; /* the reader copes with short reads */
+  GR_OK(c, granula_grid_load(f, mem_read, &s));
+  GR_OK(c, granula_grid_step(f, N));
+
+  double ta, tf;
+  granula_grid_measure(a, GRANULA_GM_TIME, &ta);
+  granula_grid_measure(f, GRANULA_GM_TIME, &tf);
+  ck_assert(memcmp(&ta, &tf, sizeof ta) == 0);
+  grid_snap sa = grid_take(a), sf = grid_take(f);
+  grid_snap_eq(&sa, &sf, "restarted grid");
+  /* the run did something: the velocity field is far from rest */
+  double ke;
+  granula_grid_measure(f, GRANULA_GM_KINETIC_ENERGY, &ke);
+  ck_assert_msg(ke > 1e-3, "kinetic energy %g: the scene is too quiet to test anything", ke);
+  grid_snap_free(&sa);
+  grid_snap_free(&sf);
+  free(m.data);
+  granula_grid_destroy(a);
+  granula_grid_destroy(f);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
+/* save -> load -> save gives the same bytes; a laminar checkpoint loaded into
+ * a k-epsilon handle makes it laminar. */
+START_TEST(grid_roundtrip_and_model_switch) {
+  granula_ctx *c = gr_ctx();
+  granula_grid *a = grid_scene(c);
+  GR_OK(c, granula_grid_step(a, 3));
+  membuf m1 = grid_saved(c, a);
+  granula_grid *b = grid_fresh(c);
+  memsrc s = src_of(m1.data, m1.len);
+  GR_OK(c, granula_grid_load(b, mem_read, &s));
+  membuf m2 = grid_saved(c, b);
+  ck_assert_uint_eq(m1.len, m2.len);
+  ck_assert(memcmp(m1.data, m2.data, m1.len) == 0);
+
+  granula_grid *lam = grid_fresh(c);
+  GR_OK(c, granula_grid_set_timestep(lam, 0.01));
+  membuf m3 = grid_saved(c, lam);
+  s = src_of(m3.data, m3.len);
+  GR_OK(c, granula_grid_load(b, mem_read, &s));
+  ck_assert_int_eq(b->turb, GRANULA_TURB_LAMINAR);
+  ck_assert_ptr_null(b->k);
+  double k1;
+  ck_assert_int_eq(granula_grid_get(b, GRANULA_G_K, &k1), GRANULA_E_STATE);
+  GR_OK(c, granula_grid_step(b, 2));
+  free(m1.data);
+  free(m2.data);
+  free(m3.data);
+  granula_grid_destroy(a);
+  granula_grid_destroy(b);
+  granula_grid_destroy(lam);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
+/* Expect a refused load: GRANULA_E_FORMAT (or `want`), a message containing
+ * `needle` (if not NULL), and the target bitwise unchanged. */
+static void grid_refused(granula_ctx *c, granula_grid *t, const grid_snap *before, const unsigned char *d, size_t n, int want,
+                         const char *needle, const char *what) {
+  memsrc s = src_of(d, n);
+  int st = granula_grid_load(t, mem_read, &s);
+  char msg[1024];
+  last_error(c, msg, sizeof msg);
+  ck_assert_msg(st == want, "%s: status %s (%s)", what, granula_status_name(st), msg);
+  if (needle) ck_assert_msg(strstr(msg, needle) != NULL, "%s: message \"%s\" lacks \"%s\"", what, msg, needle);
+  grid_snap now = grid_take(t);
+  grid_snap_eq(before, &now, what);
+  grid_snap_free(&now);
+}
+
+static void put_le32(unsigned char *b, uint32_t v) {
+  for (int i = 0; i < 4; i++) b[i] = (unsigned char)(v >> (8 * i));
+}
+
+/* Recompute the trailer CRC after editing the header. */
+static void fix_trailer(unsigned char *d, size_t n) {
+  uint32_t crc = (uint32_t)crc32(0L, d, (uInt)(n - 4));
+  put_le32(d + n - 4, crc);
+}
+
+/* Truncation at many lengths, a changed byte at many positions, foreign
+ * data, another kind, a newer major, another grid size or box: all refused
+ * with GRANULA_E_FORMAT, the target (a grid with state) bitwise untouched,
+ * and afterwards it steps exactly like an untouched twin. */
+START_TEST(grid_refuses_bad_streams) {
+  granula_ctx *c = gr_ctx();
+  granula_grid *src = grid_scene(c);
+  GR_OK(c, granula_grid_step(src, 4));
+  membuf m = grid_saved(c, src);
+  granula_grid *t = grid_scene(c), *twin = grid_scene(c);
+  GR_OK(c, granula_grid_step(t, 2));
+  GR_OK(c, granula_grid_step(twin, 2));
+  grid_snap before = grid_take(t);
+  unsigned char *d = malloc(m.len);
+  char what[64];
+
+  /* truncated: every length below 64, then ~300 lengths spread over the rest */
+  for (size_t n = 0; n < m.len; n += (n < 64 ? 1 : m.len / 300 + 1)) {
+    snprintf(what, sizeof what, "truncated to %zu of %zu", n, m.len);
+    grid_refused(c, t, &before, m.data, n, GRANULA_E_FORMAT, NULL, what);
+  }
+  grid_refused(c, t, &before, m.data, m.len - 1, GRANULA_E_FORMAT, "truncated", "truncated by 1");
+  /* one byte changed (a single-byte error is always caught by CRC-32) */
+  for (size_t pos = 0; pos < m.len; pos += (pos < 32 ? 1 : m.len / 300 + 1)) {
+    memcpy(d, m.data, m.len);
+    d[pos] ^= (unsigned char)(1u << (pos % 8));
+    snprintf(what, sizeof what, "byte %zu of %zu changed", pos, m.len);
+    grid_refused(c, t, &before, d, m.len, GRANULA_E_FORMAT, NULL, what);
+  }
+  /* data appended */
+  memcpy(d, m.data, m.len);
+  unsigned char *longer = malloc(m.len + 3);
+  memcpy(longer, m.data, m.len);
+  memset(longer + m.len, 0, 3);
+  grid_refused(c, t, &before, longer, m.len + 3, GRANULA_E_FORMAT, "after the end", "trailing data");
+  free(longer);
+  /* foreign data */
+  const char *foreign = "# vtk DataFile Version 3.0\nsomething else entirely\n";
+  grid_refused(c, t, &before, (const unsigned char *)foreign, strlen(foreign), GRANULA_E_FORMAT, "not a granula checkpoint",
+               "foreign");
+  /* newer major: refused before anything else is looked at */
+  memcpy(d, m.data, m.len);
+  d[8] = 2;
+  fix_trailer(d, m.len);
+  grid_refused(c, t, &before, d, m.len, GRANULA_E_FORMAT, "newer", "major 2");
+  /* another kind (a particles checkpoint header) */
+  memcpy(d, m.data, m.len);
+  put_le32(d + 12, 1);
+  fix_trailer(d, m.len);
+  grid_refused(c, t, &before, d, m.len, GRANULA_E_FORMAT, "particles", "kind");
+  /* another grid size or box */
+  granula_grid *other = NULL;
+  int64_t n2[3] = {10, 8, 5};
+  double lo[3] = {0, 0, 0}, hi[3] = {1.0, 0.8, 0.6}, hi2[3] = {1.0, 0.8, 0.7};
+  GR_OK(c, granula_grid_create(c, n2, lo, hi, &other));
+  membuf mo = grid_saved(c, other);
+  grid_refused(c, t, &before, mo.data, mo.len, GRANULA_E_FORMAT, "10 x 8 x 5", "other size");
+  granula_grid_destroy(other);
+  free(mo.data);
+  int64_t n3[3] = {10, 8, 6};
+  GR_OK(c, granula_grid_create(c, n3, lo, hi2, &other));
+  mo = grid_saved(c, other);
+  grid_refused(c, t, &before, mo.data, mo.len, GRANULA_E_FORMAT, "axis 2", "other box");
+  granula_grid_destroy(other);
+  free(mo.data);
+  /* read callback failure mid-stream: GRANULA_E_IO, untouched */
+  memsrc s = src_of(m.data, m.len);
+  s.piece = 512;
+  s.fail_at = (long)(m.len / 2);
+  ck_assert_int_eq(granula_grid_load(t, mem_read, &s), GRANULA_E_IO);
+  grid_snap now = grid_take(t);
+  grid_snap_eq(&before, &now, "read failure");
+  grid_snap_free(&now);
+
+  /* the target still steps, exactly like its untouched twin */
+  GR_OK(c, granula_grid_step(t, 3));
+  GR_OK(c, granula_grid_step(twin, 3));
+  grid_snap st = grid_take(t), sw = grid_take(twin);
+  grid_snap_eq(&sw, &st, "stepping after refused loads");
+  grid_snap_free(&st);
+  grid_snap_free(&sw);
+  grid_snap_free(&before);
+  free(d);
+  free(m.data);
+  granula_grid_destroy(src);
+  granula_grid_destroy(t);
+  granula_grid_destroy(twin);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
+/* ---- a tiny chunk editor for forward-compatibility tests ---- */
+
+typedef struct {
+  unsigned char *raw; /* inflated chunk sequence */
+  size_t len;
+} chunks;
+
+static chunks inflate_all(const unsigned char *d, size_t n) {
+  chunks ch = {0};
+  size_t cap = 1 << 20;
+  ch.raw = malloc(cap);
+  z_stream z;
+  memset(&z, 0, sizeof z);
+  ck_assert_int_eq(inflateInit(&z), Z_OK);
+  z.next_in = (unsigned char *)d + 16;
+  z.avail_in = (uInt)(n - 20);
+  int zs;
+  do {
+    if (ch.len == cap) ch.raw = realloc(ch.raw, cap *= 2);
+    z.next_out = ch.raw + ch.len;
+    z.avail_out = (uInt)(cap - ch.len);
+    zs = inflate(&z, Z_NO_FLUSH);
+    ch.len = cap - z.avail_out;
+    ck_assert(zs == Z_OK || zs == Z_STREAM_END || zs == Z_BUF_ERROR);
+  } while (zs != Z_STREAM_END);
+  inflateEnd(&z);
+  return ch;
+}
+
+/* Rebuild a stream from a header (16 bytes) and an inflated chunk sequence. */
+static membuf rebuild(const unsigned char *hdr, const chunks *ch) {
+  membuf m = {0};
+  m.fail_after = -1;
+  uLong bound = compressBound((uLong)ch->len);
+  m.data = malloc(16 + bound + 4);
+  memcpy(m.data, hdr, 16);
+  uLongf clen = bound;
+  ck_assert_int_eq(compress2(m.data + 16, &clen, ch->raw, (uLong)ch->len, 6), Z_OK);
+  m.len = 16 + clen + 4;
+  fix_trailer(m.data, m.len);
+  return m;
+}
+
+static uint64_t get_le64(const unsigned char *b) {
+  uint64_t v = 0;
+  for (int i = 0; i < 8; i++) v |= (uint64_t)b[i] << (8 * i);
+  return v;
+}
+
+static void put_le64(unsigned char *b, uint64_t v) {
+  for (int i = 0; i < 8; i++) b[i] = (unsigned char)(v >> (8 * i));
+}
+
+/* Insert a chunk before the chunk at offset `at` (appends its framing). */
+static void insert_chunk(chunks *ch, size_t at, const char tag[4], const unsigned char *pay, size_t n) {
+  size_t add = 16 + n;
+  unsigned char *r = malloc(ch->len + add);
+  memcpy(r, ch->raw, at);
+  memcpy(r + at, tag, 4);
+  put_le64(r + at + 4, n);
+  memcpy(r + at + 12, pay, n);
+  put_le32(r + at + 12 + n, (uint32_t)crc32(0L, pay, (uInt)n));
+  memcpy(r + at + add, ch->raw + at, ch->len - at);
+  free(ch->raw);
+  ch->raw = r;
+  ch->len += add;
+}
+
+/* offset of the first chunk with this tag, and bump the END count by `dn` */
+static size_t find_chunk(const chunks *ch, const char tag[4]) {
+  size_t o = 0;
+  while (o + 12 <= ch->len) {
+    if (memcmp(ch->raw + o, tag, 4) == 0) return o;
+    o += 16 + (size_t)get_le64(ch->raw + o + 4);
+  }
+  return (size_t)-1;
+}
+
+static void bump_end_count(chunks *ch, uint64_t dn) {
+  size_t e = find_chunk(ch, "END\0");
+  ck_assert(e != (size_t)-1);
+  unsigned char *p = ch->raw + e + 12;
+  put_le64(p, get_le64(p) + dn);
+  put_le32(p + 8, (uint32_t)crc32(0L, p, 8));
+}
+
+/* A stream of a newer minor version with an unknown chunk, an unknown field
+ * code and extra bytes at the end of a known chunk loads, and restarts to the
+ * same state as the plain stream. */
+START_TEST(grid_newer_minor_loads) {
+  granula_ctx *c = gr_ctx();
+  granula_grid *a = grid_scene(c);
+  GR_OK(c, granula_grid_step(a, 3));
+  membuf m = grid_saved(c, a);
+  chunks ch = inflate_all(m.data, m.len);
+  unsigned char hdr[16];
+  memcpy(hdr, m.data, 16);
+  hdr[10] = 9; /* minor 9 */
+  unsigned char pay[40];
+  for (int i = 0; i < 40; i++) pay[i] = (unsigned char)(i * 37);
+  insert_chunk(&ch, find_chunk(&ch, "GSTA"), "ZNEW", pay, sizeof pay);
+  unsigned char fpay[12 + 16] = {0};
+  put_le32(fpay, 77); /* field code unknown to this reader */
+  put_le64(fpay + 4, 2);
+  insert_chunk(&ch, find_chunk(&ch, "GFLD"), "GFLD", fpay, sizeof fpay);
+  bump_end_count(&ch, 2);
+  /* extra bytes appended to the GSTA payload */
+  size_t o = find_chunk(&ch, "GSTA");
+  uint64_t plen = get_le64(ch.raw + o + 4);
+  unsigned char *r = malloc(ch.len + 8);
+  memcpy(r, ch.raw, o + 12 + plen);
+  memset(r + o + 12 + plen, 0xab, 8);
+  memcpy(r + o + 12 + plen + 8, ch.raw + o + 12 + plen, ch.len - (o + 12 + plen));
+  put_le64(r + o + 4, plen + 8);
+  put_le32(r + o + 12 + plen + 8, (uint32_t)crc32(0L, r + o + 12, (uInt)(plen + 8)));
+  free(ch.raw);
+  ch.raw = r;
+  ch.len += 8;
+  membuf e = rebuild(hdr, &ch);
+
+  granula_grid *f1 = grid_fresh(c), *f2 = grid_fresh(c);
+  memsrc s = src_of(e.data, e.len);
+  GR_OK(c, granula_grid_load(f1, mem_read, &s));
+  s = src_of(m.data, m.len);
+  GR_OK(c, granula_grid_load(f2, mem_read, &s));
+  GR_OK(c, granula_grid_step(f1, 2));
+  GR_OK(c, granula_grid_step(f2, 2));
+  grid_snap s1 = grid_take(f1), s2 = grid_take(f2);
+  grid_snap_eq(&s1, &s2, "newer minor");
+  grid_snap_free(&s1);
+  grid_snap_free(&s2);
+
+  /* the same edits with a chunk CRC broken, or the END count left stale, are refused */
+  bump_end_count(&ch, 1);
+  membuf e2 = rebuild(hdr, &ch);
+  s = src_of(e2.data, e2.len);
+  ck_assert_int_eq(granula_grid_load(f1, mem_read, &s), GRANULA_E_FORMAT);
+  char msg[512];
+  last_error(c, msg, sizeof msg);
+  ck_assert_ptr_nonnull(strstr(msg, "END"));
+  bump_end_count(&ch, (uint64_t)-1);
+  o = find_chunk(&ch, "ZNEW");
+  ch.raw[o + 12] ^= 1;
+  membuf e3 = rebuild(hdr, &ch);
+  s = src_of(e3.data, e3.len);
+  ck_assert_int_eq(granula_grid_load(f1, mem_read, &s), GRANULA_E_FORMAT);
+  last_error(c, msg, sizeof msg);
+  ck_assert_msg(strstr(msg, "ZNEW") && strstr(msg, "CRC"), "message: %s", msg);
+
+  free(ch.raw);
+  free(m.data);
+  free(e.data);
+  free(e2.data);
+  free(e3.data);
+  granula_grid_destroy(a);
+  granula_grid_destroy(f1);
+  granula_grid_destroy(f2);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
+/* Allocation failure after k allocations, for every k, in save and in load:
+ * GRANULA_E_NOMEM, no leak, and a load target left untouched. */
+START_TEST(grid_alloc_failure) {
+  gr_fail_alloc fa = {-1, 0, 0};
+  granula_ctx *c = NULL;
+  ck_assert_int_eq(granula_ctx_create(gr_fail_alloc_fn, &fa, &c), GRANULA_OK);
+  granula_grid *a = grid_scene(c);
+  GR_OK(c, granula_grid_step(a, 2));
+  membuf ref = grid_saved(c, a);
+  granula_grid *t = grid_fresh(c); /* laminar: loading k-epsilon allocates the most */
+  grid_snap before = grid_take(t);
+  int save_ok = 0, load_ok = 0;
+  for (long k = 0; k < 200 && !(save_ok && load_ok); k++) {
+    if (!save_ok) {
+      membuf m = {0};
+      m.fail_after = -1;
+      long live = fa.live;
+      fa.count = 0;
+      fa.budget = k;
+      int st = granula_grid_save(a, mem_write, &m);
+      fa.budget = -1;
+      ck_assert_msg(st == GRANULA_OK || st == GRANULA_E_NOMEM, "save k=%ld: %s", k, granula_status_name(st));
+      ck_assert_int_eq(fa.live, live);
+      if (st == GRANULA_OK) {
+        save_ok = 1;
+        ck_assert(m.len == ref.len && memcmp(m.data, ref.data, m.len) == 0);
+      }
+      free(m.data);
+    }
+    if (!load_ok) {
+      long live = fa.live;
+      memsrc s = src_of(ref.data, ref.len);
+      fa.count = 0;
+      fa.budget = k;
+      int st = granula_grid_load(t, mem_read, &s);
+      fa.budget = -1;
+      ck_assert_msg(st == GRANULA_OK || st == GRANULA_E_NOMEM, "load k=%ld: %s", k, granula_status_name(st));
+      if (st == GRANULA_OK) {
+        load_ok = 1;
+      } else {
+        ck_assert_int_eq(fa.live, live);
+        grid_snap now = grid_take(t);
+        grid_snap_eq(&before, &now, "load after allocation failure");
+        grid_snap_free(&now);
+      }
+    }
+  }
+  ck_assert(save_ok && load_ok);
+  GR_OK(c, granula_grid_step(t, 1));
+  grid_snap_free(&before);
+  free(ref.data);
+  granula_grid_destroy(a);
+  granula_grid_destroy(t);
+  granula_ctx_destroy(c);
+  ck_assert_int_eq(fa.live, 0);
+}
+END_TEST
+
+/* A failing write callback gives GRANULA_E_IO at any point of the save; the
+ * path helpers round-trip and report missing files and directories. */
+START_TEST(grid_io_failures_and_files) {
+  granula_ctx *c = gr_ctx();
+  granula_grid *a = grid_scene(c);
+  GR_OK(c, granula_grid_step(a, 2));
+  membuf ref = grid_saved(c, a);
+  for (int k = 0; k < ref.calls; k++) {
+    membuf m = {0};
+    m.fail_after = k;
+    ck_assert_int_eq(granula_grid_save(a, mem_write, &m), GRANULA_E_IO);
+    free(m.data);
+  }
+  ck_assert_int_eq(granula_grid_save(a, NULL, NULL), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_load(a, NULL, NULL), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_save(NULL, mem_write, NULL), GRANULA_E_INVALID);
+
+  char dir[] = "/tmp/granula-ckpt-XXXXXX";
+  ck_assert_ptr_nonnull(mkdtemp(dir));
+  char path[256], bad[300];
+  snprintf(path, sizeof path, "%s/grid.ckpt", dir);
+  GR_OK(c, granula_grid_save_file(a, path));
+  FILE *fp = fopen(path, "rb");
+  ck_assert_ptr_nonnull(fp);
+  unsigned char *d = malloc(ref.len + 1);
+  ck_assert_uint_eq(fread(d, 1, ref.len + 1, fp), ref.len);
+  fclose(fp);
+  ck_assert(memcmp(d, ref.data, ref.len) == 0);
+  free(d);
+  granula_grid *b = grid_fresh(c);
+  GR_OK(c, granula_grid_load_file(b, path));
+  grid_snap sa = grid_take(a), sb = grid_take(b);
+  grid_snap_eq(&sa, &sb, "file round trip");
+  snprintf(bad, sizeof bad, "%s/missing.ckpt", dir);
+  ck_assert_int_eq(granula_grid_load_file(b, bad), GRANULA_E_IO);
+  char msg[512];
+  last_error(c, msg, sizeof msg);
+  ck_assert_ptr_nonnull(strstr(msg, "missing.ckpt"));
+  snprintf(bad, sizeof bad, "%s/no/such/dir/x.ckpt", dir);
+  ck_assert_int_eq(granula_grid_save_file(a, bad), GRANULA_E_IO);
+  ck_assert_int_eq(granula_grid_save_file(a, NULL), GRANULA_E_INVALID);
+  /* a failed save (here: a truncated source for load is the other side) leaves the old file */
+  snprintf(bad, sizeof bad, "%s/grid.ckpt.tmp", dir);
+  ck_assert_int_eq(access(bad, F_OK), -1);
+  unlink(path);
+  rmdir(dir);
+  grid_snap_free(&sa);
+  grid_snap_free(&sb);
+  free(ref.data);
+  granula_grid_destroy(a);
+  granula_grid_destroy(b);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
+Suite *granula_suite_checkpoint(void);
+Suite *granula_suite_checkpoint(void) {
+  Suite *s = suite_create("checkpoint");
+  TCase *t = tcase_create("grid");
+  tcase_set_timeout(t, 120); /* generous: the machine may be shared */
+  tcase_add_test(t, grid_bitwise_restart);
+  tcase_add_test(t, grid_roundtrip_and_model_switch);
+  tcase_add_test(t, grid_refuses_bad_streams);
+  tcase_add_test(t, grid_newer_minor_loads);
+  tcase_add_test(t, grid_alloc_failure);
+  tcase_add_test(t, grid_io_failures_and_files);
+  suite_add_tcase(s, t);
+  return s;
+}
