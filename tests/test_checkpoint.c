@@ -661,6 +661,77 @@ START_TEST(grid_io_failures_and_files) {
 }
 END_TEST
 
+
+/* Every input of the committed fuzz corpus (tests/fuzz/corpus, found by
+ * make fuzz) through the grid loader, as the harness feeds it: only
+ * GRANULA_OK, GRANULA_E_FORMAT or GRANULA_E_NOMEM, and the seed checkpoints
+ * load.  Run from the repository root (make check does). */
+START_TEST(fuzz_corpus_replay) {
+  DIR *dir = opendir("tests/fuzz/corpus");
+  ck_assert_msg(dir != NULL, "tests/fuzz/corpus not found (run from the repository root)");
+  granula_ctx *c = gr_ctx();
+  int64_t n[3] = {4, 3, 2};
+  double lo[3] = {0, 0, 0}, hi[3] = {0.4, 0.3, 0.2};
+  int files = 0, ok = 0, seeds_ok = 0;
+  struct dirent *e;
+  while ((e = readdir(dir)) != NULL) {
+    if (e->d_name[0] == '.') continue;
+    char path[512];
+    snprintf(path, sizeof path, "tests/fuzz/corpus/%s", e->d_name);
+    FILE *fp = fopen(path, "rb");
+    ck_assert_ptr_nonnull(fp);
+    membuf m = {0};
+    m.fail_after = -1;
+    unsigned char buf[4096];
+    size_t got;
+    while ((got = fread(buf, 1, sizeof buf, fp)) > 0) mem_write(&m, buf, got);
+    fclose(fp);
+    /* the harness's encoding (tests/fuzz/fuzz_load.c): a mode byte; odd
+     * modes carry the header and the inflated chunks, deflated here */
+    unsigned char *stream = NULL;
+    size_t sn = 0;
+    if (m.len >= 17 && (m.data[0] & 1)) {
+      uLong bound = compressBound((uLong)(m.len - 17));
+      stream = malloc(16 + bound + 4);
+      memcpy(stream, m.data + 1, 16);
+      uLongf clen = bound;
+      ck_assert_int_eq(compress2(stream + 16, &clen, m.data + 17, (uLong)(m.len - 17), 1), Z_OK);
+      sn = 16 + clen + 4;
+      fix_trailer(stream, sn);
+    } else if (m.len >= 1) {
+      stream = malloc(m.len);
+      memcpy(stream, m.data + 1, m.len - 1);
+      sn = m.len - 1;
+    }
+    granula_grid *g = NULL;
+    GR_OK(c, granula_grid_create(c, n, lo, hi, &g));
+    memsrc s = src_of(stream ? stream : m.data, stream ? sn : 0);
+    s.piece = 97;
+    int st = granula_grid_load(g, mem_read, &s);
+    char msg[512];
+    last_error(c, msg, sizeof msg);
+    ck_assert_msg(st == GRANULA_OK || st == GRANULA_E_FORMAT || st == GRANULA_E_NOMEM, "%s: status %s (%s)", e->d_name,
+                  granula_status_name(st), msg);
+    if (st == GRANULA_OK) {
+      ok++;
+      (void)granula_grid_step(g, 1);
+    }
+    if (strncmp(e->d_name, "seed-", 5) == 0) {
+      ck_assert_msg(st == GRANULA_OK, "seed %s does not load: %s", e->d_name, msg);
+      seeds_ok++;
+    }
+    granula_grid_destroy(g);
+    free(stream);
+    free(m.data);
+    files++;
+  }
+  closedir(dir);
+  ck_assert_msg(seeds_ok >= 6, "only %d seed checkpoints in the corpus", seeds_ok);
+  ck_assert_int_ge(files, seeds_ok);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
 Suite *granula_suite_checkpoint(void);
 Suite *granula_suite_checkpoint(void) {
   Suite *s = suite_create("checkpoint");
@@ -673,5 +744,9 @@ Suite *granula_suite_checkpoint(void) {
   tcase_add_test(t, grid_alloc_failure);
   tcase_add_test(t, grid_io_failures_and_files);
   suite_add_tcase(s, t);
+  TCase *f = tcase_create("fuzz_corpus");
+  tcase_set_timeout(f, 120);
+  tcase_add_test(f, fuzz_corpus_replay);
+  suite_add_tcase(s, f);
   return s;
 }

@@ -7,6 +7,14 @@
 #include <stdio.h>
 #include <string.h>
 
+/* The fuzz build (mk/fuzz.mk) ignores CRC mismatches so that mutations reach
+ * the parser instead of stopping at the checksums; never in the library. */
+#ifdef GRANULA_FUZZ_NO_CRC
+#define GRANULA__FUZZ_NO_CRC 1
+#else
+#define GRANULA__FUZZ_NO_CRC 0
+#endif
+
 /* ------------------------------------------------------------ helpers */
 
 static voidpf z_alloc(voidpf opaque, uInt items, uInt size) {
@@ -449,7 +457,7 @@ int granula__r_next(granula__rstream *r, uint32_t *tag, uint64_t *length) {
     unsigned char tr[4];
     uint32_t expect = r->crc_all;
     if (r_rawbytes(r, tr, 4, 0, "trailer (CRC-32 of the stream)")) return r->status;
-    if (get32(tr) != expect)
+    if (get32(tr) != expect && !GRANULA__FUZZ_NO_CRC)
       return granula__r_fail(r, "stream CRC-32 mismatch (stored 0x%08x, computed 0x%08x): corrupted", (unsigned)get32(tr),
                              (unsigned)expect);
     size_t more = r_fill(r);
@@ -474,7 +482,7 @@ int granula__r_end(granula__rstream *r) {
   }
   unsigned char b[4];
   if (r_data(r, b, 4)) return r->status;
-  if (get32(b) != r->crc_chunk)
+  if (get32(b) != r->crc_chunk && !GRANULA__FUZZ_NO_CRC)
     return granula__r_fail(r, "payload CRC-32 mismatch (stored 0x%08x, computed 0x%08x): corrupted", (unsigned)get32(b),
                            (unsigned)r->crc_chunk);
   r->in_chunk = 0;
