@@ -515,6 +515,23 @@ GRANULA_API int granula_grid_load(granula_grid *g, granula_read_fn read, void *u
 GRANULA_API int granula_grid_save_file(const granula_grid *g, const char *path);
 GRANULA_API int granula_grid_load_file(granula_grid *g, const char *path);
 
+/* Save the complete state of a particle system: configuration (dt,
+ * gravity, box, contact law, skin), materials and pair overrides, walls
+ * (with velocity, motion origin and last forces), every particle in storage
+ * order (id, material, fixed flag, position, radius, velocity, spin, force
+ * and torque of the last step, energy accumulators, fluid-force fields),
+ * the tangential, rolling and damping contact histories keyed by id pairs,
+ * the neighbour-list state (positions at the last rebuild), time, step,
+ * the id counter, lost count and energy accounts.  Not changed. */
+GRANULA_API int granula_particles_save(const granula_particles *ps, granula_write_fn write, void *user);
+/* Replace the whole state of ps (any particle system, e.g. a fresh one)
+ * by a particle checkpoint; on failure ps is unchanged.  GRANULA_E_STATE if
+ * a coupler uses ps. */
+GRANULA_API int granula_particles_load(granula_particles *ps, granula_read_fn read, void *user);
+/* Path helpers, as granula_grid_save_file / granula_grid_load_file. */
+GRANULA_API int granula_particles_save_file(const granula_particles *ps, const char *path);
+GRANULA_API int granula_particles_load_file(granula_particles *ps, const char *path);
+
 /* ---- checkpoint: end ---- */
 
 #ifdef __cplusplus

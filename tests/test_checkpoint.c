@@ -662,6 +662,166 @@ START_TEST(grid_io_failures_and_files) {
 END_TEST
 
 
+/* ------------------------------------------------------------ particles */
+
+static double prnd(uint64_t *s) {
+  *s = *s * 6364136223846793005ull + 1442695040888963407ull;
+  return (double)(*s >> 11) / 9007199254740992.0;
+}
+
+/* A frictional pile with rolling resistance and damping: 150 grains in a box
+ * periodic along y, side walls along x, a floor and a lid that moves down
+ * (a moving wall), 100 g; two materials with a pair override; one grain
+ * removed (ids with a gap); a drag field on some grains. */
+static granula_particles *pile_scene(granula_ctx *c) {
+  granula_particles *ps = NULL;
+  int m0, m1, w;
+  GR_OK(c, granula_particles_create(c, &ps));
+  GR_OK(c, granula_particles_add_material(ps, &m0));
+  GR_OK(c, granula_particles_add_material(ps, &m1));
+  for (int m = 0; m < 2; m++) {
+    GR_OK(c, granula_particles_set_material(ps, m, GRANULA_MAT_FRICTION, 0.5 - 0.2 * m));
+    GR_OK(c, granula_particles_set_material(ps, m, GRANULA_MAT_ROLLING_BETA, 1.0));
+    GR_OK(c, granula_particles_set_material(ps, m, GRANULA_MAT_ROLLING_ETA, 0.1));
+    GR_OK(c, granula_particles_set_material(ps, m, GRANULA_MAT_DAMPING_NORMAL, 0.2));
+    GR_OK(c, granula_particles_set_material(ps, m, GRANULA_MAT_DAMPING_TANGENTIAL, 0.1));
+  }
+  GR_OK(c, granula_particles_set_pair(ps, m0, m1, GRANULA_MAT_FRICTION, 0.4));
+  /* a dense pile: grains of 1.94-2.04 mm diameter on a 1.96 mm lattice, so many
+   * start in contact, with random velocities of up to 0.2 m/s */
+  const double sp = 0.00196, L = 5 * sp;
+  double lo[3] = {0, 0, 0}, hi[3] = {L, L, 1.0};
+  int per[3] = {0, 1, 0};
+  GR_OK(c, granula_particles_set_box(ps, lo, hi, per));
+  double g[3] = {0, 0, -981};
+  GR_OK(c, granula_particles_set_gravity(ps, g));
+  double p0[3] = {0, 0, 0}, nx[3] = {1, 0, 0}, p1[3] = {L, 0, 0}, mx[3] = {-1, 0, 0}, nz[3] = {0, 0, 1};
+  double ptop[3] = {0, 0, 6 * sp + 0.0001}, mz[3] = {0, 0, -1}, vlid[3] = {0, 0, -0.2};
+  GR_OK(c, granula_particles_add_wall(ps, p0, nx, m0, &w));
+  GR_OK(c, granula_particles_add_wall(ps, p1, mx, m0, &w));
+  GR_OK(c, granula_particles_add_wall(ps, p0, nz, m1, &w));
+  GR_OK(c, granula_particles_add_wall(ps, ptop, mz, m0, &w));
+  GR_OK(c, granula_particles_wall_set_velocity(ps, w, vlid));
+  enum { N = 150 };
+  double pos[3 * N], vel[3 * N], rad[N];
+  int mat[N];
+  uint64_t s = 11;
+  for (int i = 0; i < N; i++) {
+    int a = i % 5, b = (i / 5) % 5, k = i / 25;
+    pos[3 * i] = 0.5 * sp + a * sp + 1e-5 * prnd(&s);
+    pos[3 * i + 1] = 0.5 * sp + b * sp + 1e-5 * prnd(&s);
+    pos[3 * i + 2] = 0.5 * sp + k * sp;
+    for (int d = 0; d < 3; d++) vel[3 * i + d] = 0.4 * (prnd(&s) - 0.5);
+    rad[i] = 0.001 * (0.97 + 0.05 * prnd(&s));
+    mat[i] = i % 3 == 0 ? m1 : m0;
+  }
+  GR_OK(c, granula_particles_add(ps, N, pos, vel, rad, mat, NULL));
+  int64_t gone = 17;
+  GR_OK(c, granula_particles_remove(ps, 1, &gone));
+  double cd[N - 1];
+  for (int i = 0; i < N - 1; i++) cd[i] = i % 4 == 0 ? 1e-4 : 0.0;
+  GR_OK(c, granula_particles_set(ps, GRANULA_P_DRAG_COEFF, 0, N - 1, cd));
+  double dtc;
+  GR_OK(c, granula_particles_critical_timestep(ps, &dtc));
+  GR_OK(c, granula_particles_set_timestep(ps, 0.2 * dtc));
+  return ps;
+}
+
+typedef struct {
+  int64_t n, nc;
+  double *x, *v, *w, *f, *cd, meas[16];
+  int64_t *ids, *cids;
+} ps_snap;
+
+static ps_snap ps_take(granula_ctx *c, granula_particles *ps) {
+  ps_snap s;
+  memset(&s, 0, sizeof s);
+  GR_OK(c, granula_particles_count(ps, &s.n));
+  size_t n = (size_t)s.n;
+  s.x = malloc(3 * n * sizeof(double) + 8);
+  s.v = malloc(3 * n * sizeof(double) + 8);
+  s.w = malloc(3 * n * sizeof(double) + 8);
+  s.f = malloc(3 * n * sizeof(double) + 8);
+  s.ids = malloc(n * sizeof(int64_t) + 8);
+  GR_OK(c, granula_particles_get(ps, GRANULA_P_POSITION, 0, s.n, s.x));
+  GR_OK(c, granula_particles_get(ps, GRANULA_P_VELOCITY, 0, s.n, s.v));
+  GR_OK(c, granula_particles_get(ps, GRANULA_P_OMEGA, 0, s.n, s.w));
+  GR_OK(c, granula_particles_get(ps, GRANULA_P_FORCE, 0, s.n, s.f));
+  GR_OK(c, granula_particles_get_ids(ps, 0, s.n, s.ids));
+  int q[] = {GRANULA_M_TIME, GRANULA_M_STEP, GRANULA_M_DISSIPATED, GRANULA_M_ELASTIC, GRANULA_M_EXTERNAL_WORK,
+             GRANULA_M_LOST, GRANULA_M_REBUILDS, GRANULA_M_KINETIC_ROTATIONAL};
+  for (int i = 0; i < 8; i++) GR_OK(c, granula_particles_measure(ps, q[i], &s.meas[i]));
+  double nc;
+  GR_OK(c, granula_particles_measure(ps, GRANULA_M_CONTACTS, &nc));
+  s.nc = (int64_t)nc;
+  s.cd = malloc((size_t)s.nc * GRANULA_CONTACT_DATA * sizeof(double) + 8);
+  s.cids = malloc((size_t)s.nc * 2 * sizeof(int64_t) + 8);
+  GR_OK(c, granula_particles_get_contacts(ps, 0, s.nc, s.cids, s.cd));
+  return s;
+}
+
+static void ps_snap_free(ps_snap *s) {
+  free(s->x);
+  free(s->v);
+  free(s->w);
+  free(s->f);
+  free(s->ids);
+  free(s->cd);
+  free(s->cids);
+}
+
+static void ps_snap_eq(const ps_snap *a, const ps_snap *b, const char *what) {
+  ck_assert_msg(a->n == b->n, "%s: %lld vs %lld particles", what, (long long)a->n, (long long)b->n);
+  size_t v = 3 * (size_t)a->n * sizeof(double);
+  ck_assert_msg(memcmp(a->ids, b->ids, (size_t)a->n * sizeof(int64_t)) == 0, "%s: ids differ", what);
+  ck_assert_msg(memcmp(a->x, b->x, v) == 0, "%s: positions differ", what);
+  ck_assert_msg(memcmp(a->v, b->v, v) == 0, "%s: velocities differ", what);
+  ck_assert_msg(memcmp(a->w, b->w, v) == 0, "%s: angular velocities differ", what);
+  ck_assert_msg(memcmp(a->f, b->f, v) == 0, "%s: forces differ", what);
+  for (int i = 0; i < 8; i++)
+    ck_assert_msg(memcmp(&a->meas[i], &b->meas[i], sizeof(double)) == 0, "%s: measure %d: %.17g vs %.17g", what, i, a->meas[i],
+                  b->meas[i]);
+  ck_assert_msg(a->nc == b->nc, "%s: %lld vs %lld contacts", what, (long long)a->nc, (long long)b->nc);
+  ck_assert_msg(memcmp(a->cids, b->cids, (size_t)a->nc * 2 * sizeof(int64_t)) == 0, "%s: contact pairs differ", what);
+  ck_assert_msg(memcmp(a->cd, b->cd, (size_t)a->nc * GRANULA_CONTACT_DATA * sizeof(double)) == 0, "%s: contact data differ",
+                what);
+}
+
+/* The DEM acceptance test: 3000 steps against 1500, save, load into a fresh
+ * handle, 1500; positions, velocities, spins, forces, energy accounts,
+ * rebuild count and the contact list with its forces compared with memcmp. */
+START_TEST(particles_bitwise_restart) {
+  granula_ctx *c = gr_ctx();
+  const int64_t N = 1500;
+  granula_particles *a = pile_scene(c);
+  GR_OK(c, granula_particles_step(a, 2 * N));
+
+  granula_particles *b = pile_scene(c);
+  GR_OK(c, granula_particles_step(b, N));
+  membuf m = {0};
+  m.fail_after = -1;
+  GR_OK(c, granula_particles_save(b, mem_write, &m));
+  granula_particles_destroy(b);
+  granula_particles *f = NULL;
+  GR_OK(c, granula_particles_create(c, &f));
+  memsrc s = src_of(m.data, m.len);
+  s.piece = 777;
+  GR_OK(c, granula_particles_load(f, mem_read, &s));
+  GR_OK(c, granula_particles_step(f, N));
+
+  ps_snap sa = ps_take(c, a), sf = ps_take(c, f);
+  ps_snap_eq(&sa, &sf, "restarted pile");
+  ck_assert_msg(sa.nc > 100, "only %lld contacts: the pile is not packed", (long long)sa.nc);
+  ck_assert_msg(sa.meas[6] > 2, "only %g rebuilds in the run", sa.meas[6]);
+  ps_snap_free(&sa);
+  ps_snap_free(&sf);
+  free(m.data);
+  granula_particles_destroy(a);
+  granula_particles_destroy(f);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
 /* Every input of the committed fuzz corpus (tests/fuzz/corpus, found by
  * make fuzz) through the grid loader, as the harness feeds it: only
  * GRANULA_OK, GRANULA_E_FORMAT or GRANULA_E_NOMEM, and the seed checkpoints
@@ -744,6 +904,10 @@ Suite *granula_suite_checkpoint(void) {
   tcase_add_test(t, grid_alloc_failure);
   tcase_add_test(t, grid_io_failures_and_files);
   suite_add_tcase(s, t);
+  TCase *p = tcase_create("particles");
+  tcase_set_timeout(p, 240);
+  tcase_add_test(p, particles_bitwise_restart);
+  suite_add_tcase(s, p);
   TCase *f = tcase_create("fuzz_corpus");
   tcase_set_timeout(f, 120);
   tcase_add_test(f, fuzz_corpus_replay);
