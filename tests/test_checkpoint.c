@@ -1,5 +1,5 @@
-/* Checkpoint and restart: bitwise restart (N steps == N/2 + save + load into
- * a fresh handle + N/2), refusal of truncated / corrupted / foreign /
+/* Checkpoint and restart of the grid and of the particles: bitwise restart
+ * (N steps == N/2 + save + load into a fresh handle + N/2), refusal of truncated / corrupted / foreign /
  * newer-major / incompatible streams with the target left bitwise
  * untouched, forward compatibility (unknown chunks and fields of a newer
  * minor skipped), allocation failure at every allocation, callback
@@ -822,8 +822,95 @@ START_TEST(particles_bitwise_restart) {
 }
 END_TEST
 
+/* Refused particle streams (truncated at many lengths, single bytes changed,
+ * another kind, trailing data) leave the target as it was: afterwards it
+ * steps exactly like an untouched twin.  Allocation failure at every
+ * allocation of a load gives GRANULA_E_NOMEM and no leak. */
+START_TEST(particles_refuses_bad_streams) {
+  granula_ctx *c = gr_ctx();
+  granula_particles *src = pile_scene(c), *t = pile_scene(c), *twin = pile_scene(c);
+  GR_OK(c, granula_particles_step(src, 300));
+  GR_OK(c, granula_particles_step(t, 200));
+  GR_OK(c, granula_particles_step(twin, 200));
+  membuf m = {0};
+  m.fail_after = -1;
+  GR_OK(c, granula_particles_save(src, mem_write, &m));
+  unsigned char *d = malloc(m.len + 4);
+  int tried = 0;
+  for (size_t n = 0; n < m.len; n += (n < 40 ? 1 : m.len / 150 + 1), tried++) {
+    memsrc s = src_of(m.data, n);
+    ck_assert_int_eq(granula_particles_load(t, mem_read, &s), GRANULA_E_FORMAT);
+  }
+  for (size_t pos = 0; pos < m.len; pos += (pos < 20 ? 1 : m.len / 150 + 1), tried++) {
+    memcpy(d, m.data, m.len);
+    d[pos] ^= (unsigned char)(0x80u >> (pos % 8));
+    memsrc s = src_of(d, m.len);
+    ck_assert_msg(granula_particles_load(t, mem_read, &s) == GRANULA_E_FORMAT, "byte %zu", pos);
+  }
+  memcpy(d, m.data, m.len);
+  d[m.len] = 0;
+  memsrc s = src_of(d, m.len + 1);
+  ck_assert_int_eq(granula_particles_load(t, mem_read, &s), GRANULA_E_FORMAT);
+  granula_grid *g = grid_fresh(c);
+  membuf mg = grid_saved(c, g);
+  s = src_of(mg.data, mg.len);
+  ck_assert_int_eq(granula_particles_load(t, mem_read, &s), GRANULA_E_FORMAT);
+  char msg[512];
+  last_error(c, msg, sizeof msg);
+  ck_assert_msg(strstr(msg, "grid checkpoint") != NULL, "message: %s", msg);
+  s = src_of(m.data, m.len);
+  ck_assert_int_eq(granula_grid_load(g, mem_read, &s), GRANULA_E_FORMAT);
+  ck_assert(tried > 300);
+
+  GR_OK(c, granula_particles_step(t, 300));
+  GR_OK(c, granula_particles_step(twin, 300));
+  ps_snap st = ps_take(c, t), sw = ps_take(c, twin);
+  ps_snap_eq(&sw, &st, "after refused loads");
+  ps_snap_free(&st);
+  ps_snap_free(&sw);
+  free(d);
+  free(m.data);
+  free(mg.data);
+  granula_grid_destroy(g);
+  granula_particles_destroy(src);
+  granula_particles_destroy(t);
+  granula_particles_destroy(twin);
+  granula_ctx_destroy(c);
+
+  /* allocation failure */
+  gr_fail_alloc fa = {-1, 0, 0};
+  ck_assert_int_eq(granula_ctx_create(gr_fail_alloc_fn, &fa, &c), GRANULA_OK);
+  src = pile_scene(c);
+  GR_OK(c, granula_particles_step(src, 100));
+  membuf ref = {0};
+  ref.fail_after = -1;
+  GR_OK(c, granula_particles_save(src, mem_write, &ref));
+  granula_particles *f = NULL;
+  GR_OK(c, granula_particles_create(c, &f));
+  int ok = 0;
+  for (long k = 0; k < 400 && !ok; k++) {
+    long live = fa.live;
+    s = src_of(ref.data, ref.len);
+    fa.count = 0;
+    fa.budget = k;
+    int stt = granula_particles_load(f, mem_read, &s);
+    fa.budget = -1;
+    ck_assert_msg(stt == GRANULA_OK || stt == GRANULA_E_NOMEM, "k=%ld: %s", k, granula_status_name(stt));
+    if (stt == GRANULA_OK) ok = 1;
+    else ck_assert_int_eq(fa.live, live);
+  }
+  ck_assert(ok);
+  GR_OK(c, granula_particles_step(f, 10));
+  free(ref.data);
+  granula_particles_destroy(src);
+  granula_particles_destroy(f);
+  granula_ctx_destroy(c);
+  ck_assert_int_eq(fa.live, 0);
+}
+END_TEST
+
 /* Every input of the committed fuzz corpus (tests/fuzz/corpus, found by
- * make fuzz) through the grid loader, as the harness feeds it: only
+ * make fuzz) through the grid or particle loader, as the harness feeds it: only
  * GRANULA_OK, GRANULA_E_FORMAT or GRANULA_E_NOMEM, and the seed checkpoints
  * load.  Run from the repository root (make check does). */
 START_TEST(fuzz_corpus_replay) {
@@ -863,30 +950,39 @@ START_TEST(fuzz_corpus_replay) {
       memcpy(stream, m.data + 1, m.len - 1);
       sn = m.len - 1;
     }
+    int particles = m.len >= 1 && (m.data[0] & 2);
     granula_grid *g = NULL;
-    GR_OK(c, granula_grid_create(c, n, lo, hi, &g));
+    granula_particles *ps = NULL;
+    if (particles)
+      GR_OK(c, granula_particles_create(c, &ps));
+    else
+      GR_OK(c, granula_grid_create(c, n, lo, hi, &g));
     memsrc s = src_of(stream ? stream : m.data, stream ? sn : 0);
     s.piece = 97;
-    int st = granula_grid_load(g, mem_read, &s);
+    int st = particles ? granula_particles_load(ps, mem_read, &s) : granula_grid_load(g, mem_read, &s);
     char msg[512];
     last_error(c, msg, sizeof msg);
     ck_assert_msg(st == GRANULA_OK || st == GRANULA_E_FORMAT || st == GRANULA_E_NOMEM, "%s: status %s (%s)", e->d_name,
                   granula_status_name(st), msg);
     if (st == GRANULA_OK) {
       ok++;
-      (void)granula_grid_step(g, 1);
+      if (particles)
+        (void)granula_particles_step(ps, 1);
+      else
+        (void)granula_grid_step(g, 1);
     }
     if (strncmp(e->d_name, "seed-", 5) == 0) {
       ck_assert_msg(st == GRANULA_OK, "seed %s does not load: %s", e->d_name, msg);
       seeds_ok++;
     }
     granula_grid_destroy(g);
+    granula_particles_destroy(ps);
     free(stream);
     free(m.data);
     files++;
   }
   closedir(dir);
-  ck_assert_msg(seeds_ok >= 6, "only %d seed checkpoints in the corpus", seeds_ok);
+  ck_assert_msg(seeds_ok >= 10, "only %d seed checkpoints in the corpus", seeds_ok);
   ck_assert_int_ge(files, seeds_ok);
   granula_ctx_destroy(c);
 }
@@ -907,6 +1003,7 @@ Suite *granula_suite_checkpoint(void) {
   TCase *p = tcase_create("particles");
   tcase_set_timeout(p, 240);
   tcase_add_test(p, particles_bitwise_restart);
+  tcase_add_test(p, particles_refuses_bad_streams);
   suite_add_tcase(s, p);
   TCase *f = tcase_create("fuzz_corpus");
   tcase_set_timeout(f, 120);

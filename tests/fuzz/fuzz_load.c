@@ -8,7 +8,10 @@
  * (GRANULA_FUZZ_NO_CRC, mk/fuzz.mk) for the same reason; CRC refusal is
  * tested by the checkpoint suite.
  *
- * The stream is fed to granula_grid_load on a small 4 x 3 x 2 grid through a
+ * Bit 1 of the mode byte selects the loader: 0 the grid, 1 the particles.
+ *
+ * The stream is fed to granula_grid_load (a small 4 x 3 x 2 grid) or to
+ * granula_particles_load (a fresh particle system) through a
  * read callback that returns short, irregular pieces.  The only statuses
  * allowed are GRANULA_OK, GRANULA_E_FORMAT and GRANULA_E_NOMEM (the context's
  * allocator refuses blocks above 64 MiB, so a forged length cannot exhaust
@@ -111,38 +114,64 @@ static uint8_t *fuzz_decode(const uint8_t *in, size_t size, size_t *n) {
 
 #ifndef GRANULA_FUZZ_SEEDS
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
-  granula_ctx *c = NULL;
-  if (granula_ctx_create(cap_alloc, NULL, &c) != GRANULA_OK) abort();
-  granula_grid *g = fuzz_grid(c);
-  if (!g) abort();
-  size_t sn = 0;
-  uint8_t *stream = fuzz_decode(data, size, &sn);
-  src s = {stream, sn, 0};
-  int st = stream ? granula_grid_load(g, rd, &s) : GRANULA_E_FORMAT;
-  free(stream);
+static void check_status(granula_ctx *c, int st) {
   if (st != GRANULA_OK && st != GRANULA_E_FORMAT && st != GRANULA_E_NOMEM) {
     char msg[1024];
     granula_ctx_last_error(c, msg, sizeof msg);
     fprintf(stderr, "unexpected status %s: %s\n", granula_status_name(st), msg);
     abort();
   }
-  if (st == GRANULA_OK) {
-    /* a stream that loads must save and load again, identically */
-    sink k = {0};
-    if (granula_grid_save(g, wr, &k) != GRANULA_OK) abort();
-    granula_grid *h = fuzz_grid(c);
-    src s2 = {k.d, k.n, 0};
-    if (!h || granula_grid_load(h, rd, &s2) != GRANULA_OK) abort();
-    sink k2 = {0};
-    if (granula_grid_save(h, wr, &k2) != GRANULA_OK || k2.n != k.n || memcmp(k.d, k2.d, k.n) != 0) abort();
-    free(k.d);
-    free(k2.d);
-    granula_grid_destroy(h);
-    (void)granula_grid_step(g, 1); /* any status: the loaded state must not crash the solver */
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+  granula_ctx *c = NULL;
+  if (granula_ctx_create(cap_alloc, NULL, &c) != GRANULA_OK) abort();
+  size_t sn = 0;
+  uint8_t *stream = fuzz_decode(data, size, &sn);
+  int particles = size > 0 && (data[0] & 2);
+  src s = {stream, sn, 0};
+  if (particles) {
+    granula_particles *ps = NULL;
+    if (granula_particles_create(c, &ps) != GRANULA_OK) abort();
+    int st = stream ? granula_particles_load(ps, rd, &s) : GRANULA_E_FORMAT;
+    check_status(c, st);
+    if (st == GRANULA_OK) {
+      sink k = {0};
+      if (granula_particles_save(ps, wr, &k) != GRANULA_OK) abort();
+      granula_particles *h = NULL;
+      src s2 = {k.d, k.n, 0};
+      if (granula_particles_create(c, &h) != GRANULA_OK || granula_particles_load(h, rd, &s2) != GRANULA_OK) abort();
+      sink k2 = {0};
+      if (granula_particles_save(h, wr, &k2) != GRANULA_OK || k2.n != k.n || memcmp(k.d, k2.d, k.n) != 0) abort();
+      free(k.d);
+      free(k2.d);
+      granula_particles_destroy(h);
+      (void)granula_particles_step(ps, 1); /* any status */
+    }
+    granula_particles_destroy(ps);
+  } else {
+    granula_grid *g = fuzz_grid(c);
+    if (!g) abort();
+    int st = stream ? granula_grid_load(g, rd, &s) : GRANULA_E_FORMAT;
+    check_status(c, st);
+    if (st == GRANULA_OK) {
+      /* a stream that loads must save and load again, identically */
+      sink k = {0};
+      if (granula_grid_save(g, wr, &k) != GRANULA_OK) abort();
+      granula_grid *h = fuzz_grid(c);
+      src s2 = {k.d, k.n, 0};
+      if (!h || granula_grid_load(h, rd, &s2) != GRANULA_OK) abort();
+      sink k2 = {0};
+      if (granula_grid_save(h, wr, &k2) != GRANULA_OK || k2.n != k.n || memcmp(k.d, k2.d, k.n) != 0) abort();
+      free(k.d);
+      free(k2.d);
+      granula_grid_destroy(h);
+      (void)granula_grid_step(g, 1); /* any status: the loaded state must not crash the solver */
+    }
+    granula_grid_destroy(g);
   }
-  granula_grid_destroy(g);
+  free(stream);
   if (granula_ctx_destroy(c) != GRANULA_OK) abort();
   return 0;
 }
@@ -151,16 +180,13 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
 
 /* Two seeds per state: mode 0 (the stream as stored) and mode 1 (header +
  * inflated chunks). */
-static int save_to(granula_grid *g, const char *dir, const char *name) {
-  sink k = {0};
-  int st = granula_grid_save(g, wr, &k);
-  if (st) return st;
+static int write_seeds(sink k, const char *dir, const char *name, int kindbit) {
   for (int mode = 0; mode < 2; mode++) {
     char path[1024];
     snprintf(path, sizeof path, "%s/%s-%s", dir, name, mode ? "chunks" : "stream");
     FILE *fp = fopen(path, "wb");
     if (!fp) return GRANULA_E_IO;
-    fputc(mode, fp);
+    fputc(mode | kindbit, fp);
     if (!mode) {
       fwrite(k.d, 1, k.n, fp);
     } else {
@@ -186,6 +212,53 @@ static int save_to(granula_grid *g, const char *dir, const char *name) {
   return GRANULA_OK;
 }
 
+static int save_to(granula_grid *g, const char *dir, const char *name) {
+  sink k = {0};
+  int st = granula_grid_save(g, wr, &k);
+  return st ? st : write_seeds(k, dir, name, 0);
+}
+
+/* a small frictional pile with rolling resistance, a periodic axis and walls */
+static int particle_seeds(granula_ctx *c, const char *dir) {
+  granula_particles *ps = NULL;
+  int m, w, st = granula_particles_create(c, &ps);
+  if (st) return st;
+  granula_particles_add_material(ps, &m);
+  granula_particles_set_material(ps, m, GRANULA_MAT_ROLLING_BETA, 1.0);
+  granula_particles_set_material(ps, m, GRANULA_MAT_ROLLING_ETA, 0.1);
+  granula_particles_set_material(ps, m, GRANULA_MAT_DAMPING_NORMAL, 0.2);
+  double lo[3] = {0, 0, 0}, hi[3] = {0.006, 0.006, 1.0}, g[3] = {0, 0, -981};
+  int per[3] = {0, 1, 0};
+  granula_particles_set_box(ps, lo, hi, per);
+  granula_particles_set_gravity(ps, g);
+  double p0[3] = {0, 0, 0}, nx[3] = {1, 0, 0}, nz[3] = {0, 0, 1}, v[3] = {0, 0, 0.01};
+  granula_particles_add_wall(ps, p0, nx, m, &w);
+  granula_particles_add_wall(ps, p0, nz, m, &w);
+  granula_particles_wall_set_velocity(ps, w, v);
+  double pos[3 * 12], rad[12];
+  int mat[12];
+  for (int i = 0; i < 12; i++) {
+    pos[3 * i] = 0.001 + 0.00196 * (i % 3);
+    pos[3 * i + 1] = 0.001 + 0.00196 * ((i / 3) % 2);
+    pos[3 * i + 2] = 0.001 + 0.00196 * (i / 6);
+    rad[i] = 0.001 * (0.97 + 0.005 * i);
+    mat[i] = m;
+  }
+  granula_particles_add(ps, 12, pos, NULL, rad, mat, NULL);
+  sink k = {0};
+  st = granula_particles_save(ps, wr, &k);
+  if (!st) st = write_seeds(k, dir, "seed-particles-new", 2);
+  double dtc;
+  granula_particles_critical_timestep(ps, &dtc);
+  granula_particles_set_timestep(ps, 0.2 * dtc);
+  if (!st) st = granula_particles_step(ps, 200);
+  sink k2 = {0};
+  if (!st) st = granula_particles_save(ps, wr, &k2);
+  if (!st) st = write_seeds(k2, dir, "seed-particles-stepped", 2);
+  granula_particles_destroy(ps);
+  return st;
+}
+
 int main(int argc, char **argv) {
   if (argc != 2) {
     fprintf(stderr, "usage: %s DIR\n", argv[0]);
@@ -206,6 +279,7 @@ int main(int argc, char **argv) {
   if (!st) st = granula_grid_set_turbulence(g, GRANULA_TURB_K_EPSILON);
   if (!st) st = granula_grid_step(g, 3);
   if (!st) st = save_to(g, argv[1], "seed-k-epsilon");
+  if (!st) st = particle_seeds(c, argv[1]);
   if (st) {
     char msg[512];
     granula_ctx_last_error(c, msg, sizeof msg);
