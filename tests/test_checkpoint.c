@@ -822,6 +822,43 @@ START_TEST(particles_bitwise_restart) {
 }
 END_TEST
 
+/* The same after the host read everything at the save step (accessors that
+ * evaluate contacts must not change what is saved or how the run goes on). */
+START_TEST(particles_restart_after_accessors) {
+  granula_ctx *c = gr_ctx();
+  const int64_t N = 700;
+  granula_particles *a = pile_scene(c);
+  GR_OK(c, granula_particles_step(a, N));
+  ps_snap sa0 = ps_take(c, a);
+  GR_OK(c, granula_particles_step(a, N));
+  granula_particles *b = pile_scene(c);
+  GR_OK(c, granula_particles_step(b, N));
+  ps_snap sb0 = ps_take(c, b);
+  membuf m = {0};
+  m.fail_after = -1;
+  GR_OK(c, granula_particles_save(b, mem_write, &m));
+  granula_particles *f = NULL;
+  GR_OK(c, granula_particles_create(c, &f));
+  memsrc s = src_of(m.data, m.len);
+  GR_OK(c, granula_particles_load(f, mem_read, &s));
+  ps_snap sf0 = ps_take(c, f);
+  ps_snap_eq(&sb0, &sf0, "loaded state");
+  GR_OK(c, granula_particles_step(f, N));
+  ps_snap sa = ps_take(c, a), sf = ps_take(c, f);
+  ps_snap_eq(&sa, &sf, "restart after accessors");
+  ps_snap_free(&sa0);
+  ps_snap_free(&sb0);
+  ps_snap_free(&sf0);
+  ps_snap_free(&sa);
+  ps_snap_free(&sf);
+  free(m.data);
+  granula_particles_destroy(a);
+  granula_particles_destroy(b);
+  granula_particles_destroy(f);
+  granula_ctx_destroy(c);
+}
+END_TEST
+
 /* Refused particle streams (truncated at many lengths, single bytes changed,
  * another kind, trailing data) leave the target as it was: afterwards it
  * steps exactly like an untouched twin.  Allocation failure at every
@@ -1004,6 +1041,7 @@ Suite *granula_suite_checkpoint(void) {
   tcase_set_timeout(p, 240);
   tcase_add_test(p, particles_bitwise_restart);
   tcase_add_test(p, particles_refuses_bad_streams);
+  tcase_add_test(p, particles_restart_after_accessors);
   suite_add_tcase(s, p);
   TCase *f = tcase_create("fuzz_corpus");
   tcase_set_timeout(f, 120);

@@ -23,6 +23,8 @@
  *   PPAR  per particle in slot order: id, material, fixed (i64), x y z R, v, w,
  *         F, T, dissipated, external work, xbuild (3) [+ F_ext, c, u, F_fluid]
  *   PHIS  count, per contact: id a, id b (or -1 - wall), spring, rolling, damping
+ *   PRCT  (optional) valid flag, pair and wall-pair counts, the reactions of
+ *         the last evaluation per listed pair (6) and wall pair (3)
  */
 #include "particles_internal.h"
 
@@ -40,6 +42,7 @@ void granula__ps_set_mass(granula_particles *ps, int64_t s);
 #define TAG_STA GRANULA__TAG('P', 'S', 'T', 'A')
 #define TAG_PAR GRANULA__TAG('P', 'P', 'A', 'R')
 #define TAG_HIS GRANULA__TAG('P', 'H', 'I', 'S')
+#define TAG_RCT GRANULA__TAG('P', 'R', 'C', 'T')
 
 #define CFG_BYTES (8 + 24 + 4 + 24 + 24 + 12 + 4 + 8)
 #define WALL_BYTES (8 + 8 * (3 + 3 + 3 + 1 + 6 + 3 + 3))
@@ -169,6 +172,18 @@ static int ps_write(const granula_particles *ps, granula__wstream *w) {
     }
   }
   granula__w_end(w);
+
+  /* the reactions of the last evaluation, so that contact accessors answer
+   * the same right after a load (they read these instead of re-evaluating) */
+  int have_r = ps->list_valid && ps->contacts_valid && ps->rbuf == ps->cur && !ps->rflag_dirty;
+  int64_t np = have_r ? ps->npairs : 0, nw = have_r ? ps->nwpairs : 0;
+  granula__w_begin(w, TAG_RCT, 20 + 48 * (uint64_t)np + 24 * (uint64_t)nw);
+  granula__w_u32(w, (uint32_t)have_r);
+  granula__w_i64(w, np);
+  granula__w_i64(w, nw);
+  for (int64_t k = 0; k < np && !w->status; k++) granula__w_f64s(w, ps->rreact + 6 * (int64_t)ps->revpos[k], 6);
+  if (nw) granula__w_f64s(w, ps->wreact[c], 3 * (size_t)nw);
+  granula__w_end(w);
   return w->status;
 }
 
@@ -190,6 +205,9 @@ int granula_particles_save(const granula_particles *ps, granula_write_fn write, 
 typedef struct {
   int64_t n, next_id;
   int list_valid, forces_valid, has_fluid;
+  int have_r;
+  int64_t rnp, rnw;
+  double *rr, *rw; /* reactions, list order */
 } pload;
 
 static int fin3(const double *a) { return isfinite(a[0]) && isfinite(a[1]) && isfinite(a[2]); }
@@ -407,6 +425,24 @@ static int read_his(granula__rstream *r, granula_particles *t, uint64_t len) {
   return GRANULA_OK;
 }
 
+static int read_rct(granula__rstream *r, granula_particles *t, pload *L, uint64_t len) {
+  uint32_t hv;
+  granula__r_u32(r, &hv);
+  granula__r_i64(r, &L->rnp);
+  granula__r_i64(r, &L->rnw);
+  if (r->status) return r->status;
+  if (hv > 1 || L->rnp < 0 || L->rnw < 0 || (uint64_t)L->rnp > (len - 20) / 48 ||
+      (uint64_t)L->rnw > (len - 20 - 48 * (uint64_t)L->rnp) / 24)
+    return granula__r_fail(r, "reaction counts %lld, %lld do not fit", (long long)L->rnp, (long long)L->rnw);
+  L->rr = granula__malloc(t->ctx, (size_t)L->rnp * 48 + 8);
+  L->rw = granula__malloc(t->ctx, (size_t)L->rnw * 24 + 8);
+  if (!L->rr || !L->rw) return nomem(r, "reactions");
+  granula__r_f64s(r, L->rr, 6 * (size_t)L->rnp);
+  granula__r_f64s(r, L->rw, 3 * (size_t)L->rnw);
+  L->have_r = (int)hv;
+  return r->status;
+}
+
 /* After all chunks: ranks, masses, and the neighbour list of the last
  * rebuild.  Returns a status (the target is not involved yet). */
 static int ps_finish(granula__rstream *r, granula_particles *t, pload *L) {
@@ -466,6 +502,7 @@ static int ps_finish(granula__rstream *r, granula_particles *t, pload *L) {
       if (t->id[s] != ids0[s]) st = GRANULA_E_STATE;
     for (int64_t s = 0; s < n; s++)
       for (int d = 0; d < 3; d++) t->x[c][4 * s + d] = t->x[c ^ 1][4 * s + d] = xs[3 * s + d];
+    if (!st) granula__ghost_forward(t, c); /* periodic images at the current positions */
     for (int k = 0; k < t->nwall; k++) {
       gr_wall *wl = &t->wall[k];
       memcpy(pb, wl->p0, sizeof pb);
@@ -482,6 +519,14 @@ static int ps_finish(granula__rstream *r, granula_particles *t, pload *L) {
   }
   t->forces_valid = L->forces_valid;
   t->contacts_valid = 0;
+  if (L->have_r && t->list_valid && t->forces_valid) {
+    if (L->rnp != t->npairs || L->rnw != t->nwpairs)
+      return granula__r_fail(r, "%lld reactions for %lld listed pairs, %lld for %lld wall pairs", (long long)L->rnp,
+                             (long long)t->npairs, (long long)L->rnw, (long long)t->nwpairs);
+    for (int64_t k = 0; k < t->npairs; k++) memcpy(t->rreact + 6 * (int64_t)t->revpos[k], L->rr + 6 * k, 6 * sizeof(double));
+    if (t->nwpairs) memcpy(t->wreact[t->cur], L->rw, (size_t)t->nwpairs * 3 * sizeof(double));
+    t->contacts_valid = 1;
+  }
   return GRANULA_OK;
 }
 
@@ -496,7 +541,10 @@ static int ps_read(granula__rstream *r, granula_particles *t, pload *L) {
     int known = -1;
     for (int i = 0; i < 6; i++)
       if (tag == order[i]) known = i;
-    if (known >= 0) {
+    if (tag == TAG_RCT) {
+      if (next != 6 || L->rr) return granula__r_fail(r, "out of order or repeated");
+      if (read_rct(r, t, L, len)) return r->status;
+    } else if (known >= 0) {
       if (known != next) return granula__r_fail(r, "out of order or repeated");
       next++;
       int st = known == 0   ? read_cfg(r, t, len)
@@ -530,6 +578,8 @@ int granula_particles_load(granula_particles *ps, granula_read_fn read, void *us
   memset(&L, 0, sizeof L);
   st = granula__rstream_open(r, ps->ctx, fn, GRANULA__CKPT_PARTICLES, read, user);
   if (!st) st = ps_read(r, t, &L);
+  granula__free(ps->ctx, L.rr);
+  granula__free(ps->ctx, L.rw);
   granula__rstream_close(r);
   granula__free(ps->ctx, r);
   if (!st) {
