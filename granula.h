@@ -1016,7 +1016,7 @@ GRANULA_API int granula_grid_save(const granula_grid *g, granula_write_fn write,
  * and the same box (bit for bit) as the grid that was saved: otherwise
  * GRANULA_E_FORMAT (an incompatible stream) and g is unchanged.  Everything
  * else (fluid, BCs, turbulence model, parameters, fields, time) is replaced
- * by the checkpoint's. */
+ * by the checkpoint's.  GRANULA_E_STATE while a coupler uses g. */
 GRANULA_API int granula_grid_load(granula_grid *g, granula_read_fn read, void *user);
 /* The same through a file: save writes "path.tmp" and renames it over path
  * only when complete, so a failed save leaves an existing checkpoint

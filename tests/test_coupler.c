@@ -110,6 +110,14 @@ static void settle(int mode, double *worst, double *final_slip) {
   scene_free(&s);
 }
 
+/* A read callback for an empty stream. */
+static size_t empty_read(void *user, void *buf, size_t n) {
+  (void)user;
+  (void)buf;
+  (void)n;
+  return 0;
+}
+
 START_TEST(single_sphere_settling) {
   double worst, slip;
   settle(GRANULA_COUPLE_SEQUENTIAL, &worst, &slip);
@@ -455,8 +463,10 @@ START_TEST(api_errors_and_diagnostics) {
   ck_assert_int_eq(granula_coupler_step(s.c, 1), GRANULA_E_STATE);
   /* the particle system cannot be destroyed while the coupler borrows it */
   ck_assert_int_eq(granula_particles_destroy(s.ps), GRANULA_E_STATE);
-  /* nor the grid */
+  /* nor the grid, and neither can be replaced by a checkpoint load */
   ck_assert_int_eq(granula_grid_destroy(s.g), GRANULA_E_STATE);
+  ck_assert_int_eq(granula_grid_load(s.g, empty_read, NULL), GRANULA_E_STATE);
+  ck_assert_int_eq(granula_particles_load(s.ps, empty_read, NULL), GRANULA_E_STATE);
   /* destroying the coupler hands the particles back without fluid forces */
   GR_OK(s.ctx, granula_coupler_destroy(s.c));
   s.c = NULL;

@@ -187,6 +187,8 @@ FLUX_FY = 2
 FLUX_FZ = 3
 FLUX_MASS = 4
 FLUX_COUNT = 5
+CHECKPOINT_FORMAT_MAJOR = 1
+CHECKPOINT_FORMAT_MINOR = 0
 PARTICLE_FIELD_COMPONENTS = {P_POSITION: 3, P_VELOCITY: 3, P_OMEGA: 3, P_FORCE: 3, P_TORQUE: 3, P_RADIUS: 1, P_MASS: 1, P_MATERIAL: 1, P_FIXED: 1, P_EXTERNAL_FORCE: 3, P_DRAG_COEFF: 1, P_DRAG_VELOCITY: 3, P_FLUID_FORCE: 3, P_COORDINATION: 1}
 PARTICLE_MEASURE_COMPONENTS = {M_TIME: 1, M_STEP: 1, M_KINETIC_TRANSLATIONAL: 1, M_KINETIC_ROTATIONAL: 1, M_POTENTIAL: 1, M_ELASTIC: 1, M_DISSIPATED: 1, M_MOMENTUM: 3, M_CONTACTS: 1, M_COORDINATION: 1, M_LOST: 1, M_EXTERNAL_WORK: 1, M_REBUILDS: 1, M_TIMING: 3, M_NEIGHBOR_PAIRS: 1}
 GRID_FIELD_COMPONENTS = {G_VELOCITY: 3, G_PRESSURE: 1, G_POROSITY: 1, G_SOURCE: 3, G_EXCHANGE: 1, G_K: 1, G_EPSILON: 1, G_NU_T: 1}
@@ -310,6 +312,14 @@ _PROTOTYPES = {
     'granula_pvd_count': ('int', ('h', 'int64*', )),
     'granula_pvd_write': ('int', ('h', 'fn', 'vp', )),
     'granula_pvd_save': ('int', ('h', 's', )),
+    'granula_grid_save': ('int', ('h', 'fn', 'vp', )),
+    'granula_grid_load': ('int', ('h', 'fn', 'vp', )),
+    'granula_grid_save_file': ('int', ('h', 's', )),
+    'granula_grid_load_file': ('int', ('h', 's', )),
+    'granula_particles_save': ('int', ('h', 'fn', 'vp', )),
+    'granula_particles_load': ('int', ('h', 'fn', 'vp', )),
+    'granula_particles_save_file': ('int', ('h', 's', )),
+    'granula_particles_load_file': ('int', ('h', 's', )),
 }
 # ---- generated: end ----
 

@@ -336,6 +336,8 @@ static void grid_commit(granula_grid *g, gload *L) {
 int granula_grid_load(granula_grid *g, granula_read_fn read, void *user) {
   if (!g) return GRANULA_E_INVALID;
   if (!read) return granula__error(g->ctx, GRANULA_E_INVALID, "granula_grid_load: read is NULL");
+  if (g->users > 0)
+    return granula__error(g->ctx, GRANULA_E_STATE, "granula_grid_load: a coupler uses this grid; load before creating it");
   granula__rstream *r = granula__malloc(g->ctx, sizeof *r);
   if (!r) return granula__error(g->ctx, GRANULA_E_NOMEM, "granula_grid_load: out of memory (stream buffers)");
   gload L;
