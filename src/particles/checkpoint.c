@@ -34,7 +34,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-void granula__ps_set_mass(granula_particles *ps, int64_t s);
 
 #define TAG_CFG GRANULA__TAG('P', 'C', 'F', 'G')
 #define TAG_MAT GRANULA__TAG('P', 'M', 'A', 'T')

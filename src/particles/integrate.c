@@ -20,7 +20,6 @@
 #include <stdatomic.h>
 #include <string.h>
 
-void granula__ps_set_mass(granula_particles *ps, int64_t s);
 void granula__partition(granula_particles *ps);
 
 /* ------------------------------------------------------------------ commit */

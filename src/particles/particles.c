@@ -322,7 +322,6 @@ int granula_particles_set_skin(granula_particles *ps, double skin) {
 static double sphere_mass(double density, double r) { return density * (4.0 / 3.0) * GR_PI * r * r * r; }
 
 /* Mass and inertia of slot s from its radius, material and fixed flag. */
-void granula__ps_set_mass(granula_particles *ps, int64_t s);
 void granula__ps_set_mass(granula_particles *ps, int64_t s) {
   double r = ps->x[0][4 * s + 3];
   double m = sphere_mass(ps->mat[ps->matid[s]].v[GRANULA_MAT_DENSITY], r);

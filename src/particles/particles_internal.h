@@ -215,6 +215,8 @@ struct granula_particles {
  * itself; granula_particles_destroy returns GRANULA_E_STATE while any are
  * registered.  Returns the new count. */
 int granula__particles_use(granula_particles *ps, int delta);
+/* Mass and moment of inertia of slot s from its radius and density. */
+void granula__ps_set_mass(granula_particles *ps, int64_t s);
 int granula__ps_grow_local(granula_particles *ps, int64_t need);
 int granula__ps_grow_all(granula_particles *ps, int64_t need);
 int granula__grow(granula_ctx *ctx, void **p, int64_t *cap, int64_t need, size_t elsize);
