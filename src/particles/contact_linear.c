@@ -17,55 +17,14 @@
  * Forces on i are summed in registers; the reaction on j is stored in the
  * pair slot and gathered later in a fixed order. */
 #include "particles_internal.h"
-#include "rolling_jiang.h"
+#include "contact_common.h"
 #include "contact_release.h"
 
 #include <math.h>
 
-#if defined(__GNUC__)
-#define GR_INLINE static inline __attribute__((always_inline))
-#else
-#define GR_INLINE static inline
-#endif
-
 GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, gr_worker *wk, const int ROLL,
                             const int DAMP) {
-  const int c = ps->cur, nx_ = c ^ 1;
-  const double *restrict x = ps->x[nx_];
-  const double *restrict v = ps->v[nx_];
-  const double *restrict w = ps->w[nx_];
-  const double *restrict vp = ps->vp, *restrict wp = ps->wp;
-  const double *restrict minv = ps->inv_mass;
-  const int *restrict mat = ps->matid;
-  const int32_t *restrict pj = ps->pj;
-  const int64_t *restrict pf = ps->pfirst;
-  const unsigned char *restrict tin = ps->touch[c];
-  unsigned char *restrict tout = ps->touch[nx_];
-  const double *restrict hsin = ps->hs[c];
-  double *restrict hsout = ps->hs[nx_];
-  const double *restrict hrin = ROLL ? ps->hr[c] : NULL;
-  double *restrict hrout = ROLL ? ps->hr[nx_] : NULL;
-  double *restrict re = ps->rreact;
-  unsigned char *restrict rfl = ps->rflag;
-  const int32_t *restrict rpos = ps->revpos;
-  const double *restrict hdin = DAMP ? ps->hd[c] : NULL;
-  double *restrict hdout = DAMP ? ps->hd[nx_] : NULL;
-  const double *restrict whdin = ps->whd[c];
-  double *restrict whdout = ps->whd[nx_];
-  double *restrict own = ps->own; /* 8 per slot: F, T, dissipation, wall work of the step */
-  const int64_t *restrict wf = ps->wfirst;
-  const int32_t *restrict wj = ps->wj;
-  const unsigned char *restrict wtin = ps->wtouch[c];
-  unsigned char *restrict wtout = ps->wtouch[nx_];
-  const double *restrict whsin = ps->whs[c];
-  double *restrict whsout = ps->whs[nx_];
-  const double *restrict whrin = ps->whr[c];
-  double *restrict whrout = ps->whr[nx_];
-  double *restrict wre = ps->wreact[nx_];
-  const gr_wall *restrict walls = ps->wall;
-  const gr_pair *restrict pt = ps->pair;
-  const int nm = ps->nmat_table;
-  const double dt = ps->kdt;
+  GR_CONTACT_LOCALS(ps, ROLL, DAMP);
 
   for (int64_t i = begin; i < end; i++) {
     const double xi = x[4 * i], yi = x[4 * i + 1], zi = x[4 * i + 2], ri = x[4 * i + 3];
@@ -157,60 +116,12 @@ GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, g
           cnv = cn * pvn;
           fn -= cnv;
         }
-        /* Eq. 3.4: incremental tangential spring, history rotated into the tangent plane */
-        double sx = 0, sy = 0, sz = 0;
-        if (tin[k]) {
-          sx = hsin[3 * k];
-          sy = hsin[3 * k + 1];
-          sz = hsin[3 * k + 2];
-          gr_rotate_history(&sx, &sy, &sz, nx, ny, nz);
-        }
-        const double ks = p->ks;
-        const double s0x = sx, s0y = sy, s0z = sz;
-        sx -= ks * vtx * dt;
-        sy -= ks * vty * dt;
-        sz -= ks * vtz * dt;
-        double ftx = sx, fty = sy, ftz = sz, ct = 0;
-        if (DAMP) {
-          ct = p->ct * sm;
-          ftx -= ct * pvtx;
-          fty -= ct * pvty;
-          ftz -= ct * pvtz;
-          /* damping work, trapezoidal in time (second order like the integrator):
-           * D = -1/2 (F_d,old + F_d,new) . v_c dt */
-          const double dfx = -cnv * nx - ct * pvtx, dfy = -cnv * ny - ct * pvty, dfz = -cnv * nz - ct * pvtz;
-          double ox = 0, oy = 0, oz = 0;
-          if (tin[k]) {
-            ox = hdin[3 * k];
-            oy = hdin[3 * k + 1];
-            oz = hdin[3 * k + 2];
-          }
-          diss -=
-              0.5 * dt * ((ox + dfx) * (vn * nx + vtx) + (oy + dfy) * (vn * ny + vty) + (oz + dfz) * (vn * nz + vtz));
-          hdout[3 * k] = dfx;
-          hdout[3 * k + 1] = dfy;
-          hdout[3 * k + 2] = dfz;
-        }
-        /* Coulomb cap */
-        const double cap = p->mu * fne;
-        const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
-        if (ft2 > cap * cap) {
-          /* sliding: energy of the slip = -(work of the mean spring force on the
-           * tangential displacement u = v_t dt) - (change of spring energy);
-           * zero to round-off while sticking, mu |F_n| |slip| when sliding */
-          const double sc = cap / sqrt(ft2);
-          ftx *= sc;
-          fty *= sc;
-          ftz *= sc;
-          sx = ftx + ct * pvtx;
-          sy = fty + ct * pvty;
-          sz = ftz + ct * pvtz;
-          diss += -0.5 * dt * ((s0x + sx) * vtx + (s0y + sy) * vty + (s0z + sz) * vtz) -
-                  ((sx * sx + sy * sy + sz * sz) - (s0x * s0x + s0y * s0y + s0z * s0z)) / (2.0 * ks);
-        }
-        hsout[3 * k] = sx;
-        hsout[3 * k + 1] = sy;
-        hsout[3 * k + 2] = sz;
+        double ct = 0, ft[3];
+        if (DAMP) ct = p->ct * sm;
+        gr_tangential(DAMP, tin[k], hsin + 3 * k, hsout + 3 * k, DAMP ? hdin + 3 * k : NULL,
+                      DAMP ? hdout + 3 * k : NULL, nx, ny, nz, vn, vtx, vty, vtz, pvtx, pvty, pvtz, p->ks, ct, cnv,
+                      p->mu * fne, dt, ft, &diss);
+        const double ftx = ft[0], fty = ft[1], ftz = ft[2];
         tout[k] = 1;
         /* n x F_t */
         const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
@@ -218,19 +129,11 @@ GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, g
         double tix = -ri * cx, tiy = -ri * cy, tiz = -ri * cz;
         double tjx = -rj * cx, tjy = -rj * cy, tjz = -rj * cz;
         if (ROLL) {
-          double mx = 0, my = 0, mz = 0;
-          if (tin[k]) {
-            mx = hrin[3 * k];
-            my = hrin[3 * k + 1];
-            mz = hrin[3 * k + 2];
-            gr_rotate_history(&mx, &my, &mz, nx, ny, nz);
-          }
           const double rbar = 0.5 * rsum;
-          diss += gr_rolling_jiang(&mx, &my, &mz, wix - wjx, wiy - wjy, wiz - wjz, nx, ny, nz, dt,
-                                   p->beta_ks * rbar * rbar, p->eta * rbar * fne);
-          hrout[3 * k] = mx;
-          hrout[3 * k + 1] = my;
-          hrout[3 * k + 2] = mz;
+          double mr[3];
+          diss += gr_rolling_step(tin[k], hrin + 3 * k, hrout + 3 * k, nx, ny, nz, wix - wjx, wiy - wjy, wiz - wjz, dt,
+                                  p->beta_ks * rbar * rbar, p->eta * rbar * fne, mr);
+          const double mx = mr[0], my = mr[1], mz = mr[2];
           tix += mx;
           tiy += my;
           tiz += mz;
@@ -301,57 +204,12 @@ GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, g
         cnv = cn * pvn;
         fn -= cnv;
       }
-      double sx = 0, sy = 0, sz = 0;
-      if (wtin[k]) {
-        sx = whsin[3 * k];
-        sy = whsin[3 * k + 1];
-        sz = whsin[3 * k + 2];
-        gr_rotate_history(&sx, &sy, &sz, nx, ny, nz);
-      }
-      const double ks = p->ks;
-      const double s0x = sx, s0y = sy, s0z = sz;
-      sx -= ks * vtx * dt;
-      sy -= ks * vty * dt;
-      sz -= ks * vtz * dt;
-      double ftx = sx, fty = sy, ftz = sz, ct = 0;
-      if (DAMP) {
-        ct = p->ct * sm;
-        ftx -= ct * pvtx;
-        fty -= ct * pvty;
-        ftz -= ct * pvtz;
-        /* damping work, trapezoidal in time (second order like the integrator):
-         * D = -1/2 (F_d,old + F_d,new) . v_c dt */
-        const double dfx = -cnv * nx - ct * pvtx, dfy = -cnv * ny - ct * pvty, dfz = -cnv * nz - ct * pvtz;
-        double ox = 0, oy = 0, oz = 0;
-        if (wtin[k]) {
-          ox = whdin[3 * k];
-          oy = whdin[3 * k + 1];
-          oz = whdin[3 * k + 2];
-        }
-        diss -= 0.5 * dt * ((ox + dfx) * (vn * nx + vtx) + (oy + dfy) * (vn * ny + vty) + (oz + dfz) * (vn * nz + vtz));
-        whdout[3 * k] = dfx;
-        whdout[3 * k + 1] = dfy;
-        whdout[3 * k + 2] = dfz;
-      }
-      const double cap = p->mu * fne;
-      const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
-      if (ft2 > cap * cap) {
-        /* sliding: energy of the slip = -(work of the mean spring force on the
-         * tangential displacement u = v_t dt) - (change of spring energy);
-         * zero to round-off while sticking, mu |F_n| |slip| when sliding */
-        const double sc = cap / sqrt(ft2);
-        ftx *= sc;
-        fty *= sc;
-        ftz *= sc;
-        sx = ftx + ct * pvtx;
-        sy = fty + ct * pvty;
-        sz = ftz + ct * pvtz;
-        diss += -0.5 * dt * ((s0x + sx) * vtx + (s0y + sy) * vty + (s0z + sz) * vtz) -
-                ((sx * sx + sy * sy + sz * sz) - (s0x * s0x + s0y * s0y + s0z * s0z)) / (2.0 * ks);
-      }
-      whsout[3 * k] = sx;
-      whsout[3 * k + 1] = sy;
-      whsout[3 * k + 2] = sz;
+      double ct = 0, ft[3];
+      if (DAMP) ct = p->ct * sm;
+      gr_tangential(DAMP, wtin[k], whsin + 3 * k, whsout + 3 * k, DAMP ? whdin + 3 * k : NULL,
+                    DAMP ? whdout + 3 * k : NULL, nx, ny, nz, vn, vtx, vty, vtz, pvtx, pvty, pvtz, p->ks, ct, cnv,
+                    p->mu * fne, dt, ft, &diss);
+      const double ftx = ft[0], fty = ft[1], ftz = ft[2];
       wtout[k] = 1;
       const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
       const double Fx = fn * nx + ftx, Fy = fn * ny + fty, Fz = fn * nz + ftz;
@@ -359,17 +217,10 @@ GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, g
       ty -= ri * cy;
       tz -= ri * cz;
       if (ROLL) {
-        double mx = 0, my = 0, mz = 0;
-        if (wtin[k]) {
-          mx = whrin[3 * k];
-          my = whrin[3 * k + 1];
-          mz = whrin[3 * k + 2];
-          gr_rotate_history(&mx, &my, &mz, nx, ny, nz);
-        }
-        diss += gr_rolling_jiang(&mx, &my, &mz, wix, wiy, wiz, nx, ny, nz, dt, p->beta_ks * ri * ri, p->eta * ri * fne);
-        whrout[3 * k] = mx;
-        whrout[3 * k + 1] = my;
-        whrout[3 * k + 2] = mz;
+        double mr[3];
+        diss += gr_rolling_step(wtin[k], whrin + 3 * k, whrout + 3 * k, nx, ny, nz, wix, wiy, wiz, dt,
+                                p->beta_ks * ri * ri, p->eta * ri * fne, mr);
+        const double mx = mr[0], my = mr[1], mz = mr[2];
         tx += mx;
         ty += my;
         tz += mz;

@@ -1,0 +1,161 @@
+/* Pieces shared by the contact-law kernels (contact_linear.c,
+ * contact_hertz_mindlin.c) and by their particle-particle and particle-wall
+ * loops.  Everything is always inlined so that the ROLL / DAMP arguments of
+ * the kernels stay compile-time constants: each of the four specialised
+ * kernels per law still has no per-contact flag tests.  The floating-point
+ * operations are written exactly as in the kernels they came from (same
+ * order, no reassociation), so results are bitwise unchanged. */
+#ifndef GRANULA_CONTACT_COMMON_H
+#define GRANULA_CONTACT_COMMON_H
+
+#include "particles_internal.h"
+#include "rolling_jiang.h"
+
+#include <math.h>
+
+#if defined(__GNUC__)
+#define GR_INLINE static inline __attribute__((always_inline))
+#else
+#define GR_INLINE static inline
+#endif
+
+/* The restrict locals both kernels hoist out of their loops: positions,
+ * velocities and spins of the step being computed (buffer nx_), the
+ * predicted velocities for damping, pair and wall lists, the contact
+ * histories (in: buffer c, out: buffer nx_), reactions and per-slot sums.
+ * Rolling and damping histories are NULL in kernels without them. */
+#define GR_CONTACT_LOCALS(ps, ROLL, DAMP)                                                      \
+  const int c = (ps)->cur, nx_ = c ^ 1;                                                        \
+  const double *restrict x = (ps)->x[nx_];                                                     \
+  const double *restrict v = (ps)->v[nx_];                                                     \
+  const double *restrict w = (ps)->w[nx_];                                                     \
+  const double *restrict vp = (ps)->vp, *restrict wp = (ps)->wp;                               \
+  const double *restrict minv = (ps)->inv_mass;                                                \
+  const int *restrict mat = (ps)->matid;                                                       \
+  const int32_t *restrict pj = (ps)->pj;                                                       \
+  const int64_t *restrict pf = (ps)->pfirst;                                                   \
+  const unsigned char *restrict tin = (ps)->touch[c];                                          \
+  unsigned char *restrict tout = (ps)->touch[nx_];                                             \
+  const double *restrict hsin = (ps)->hs[c];                                                   \
+  double *restrict hsout = (ps)->hs[nx_];                                                      \
+  const double *restrict hrin = (ROLL) ? (ps)->hr[c] : NULL;                                   \
+  double *restrict hrout = (ROLL) ? (ps)->hr[nx_] : NULL;                                      \
+  double *restrict re = (ps)->rreact;                                                          \
+  unsigned char *restrict rfl = (ps)->rflag;                                                   \
+  const int32_t *restrict rpos = (ps)->revpos;                                                 \
+  const double *restrict hdin = (DAMP) ? (ps)->hd[c] : NULL;                                   \
+  double *restrict hdout = (DAMP) ? (ps)->hd[nx_] : NULL;                                      \
+  const double *restrict whdin = (ps)->whd[c];                                                 \
+  double *restrict whdout = (ps)->whd[nx_];                                                    \
+  double *restrict own = (ps)->own; /* 8 per slot: F, T, dissipation, wall work of the step */ \
+  const int64_t *restrict wf = (ps)->wfirst;                                                   \
+  const int32_t *restrict wj = (ps)->wj;                                                       \
+  const unsigned char *restrict wtin = (ps)->wtouch[c];                                        \
+  unsigned char *restrict wtout = (ps)->wtouch[nx_];                                           \
+  const double *restrict whsin = (ps)->whs[c];                                                 \
+  double *restrict whsout = (ps)->whs[nx_];                                                    \
+  const double *restrict whrin = (ps)->whr[c];                                                 \
+  double *restrict whrout = (ps)->whr[nx_];                                                    \
+  double *restrict wre = (ps)->wreact[nx_];                                                    \
+  const gr_wall *restrict walls = (ps)->wall;                                                  \
+  const gr_pair *restrict pt = (ps)->pair;                                                     \
+  const int nm = (ps)->nmat_table;                                                             \
+  const double dt = (ps)->kdt
+
+/* Tangential force of a contact (particle pair or wall), the same for both
+ * laws:
+ *   spring   F_s = F_s,old (rotated into the tangent plane) - ks v_t dt
+ *   damping  F_t = F_s - ct v_t,p (DAMP only; v_t,p: predicted tangential
+ *            velocity), with the damping work of the step, trapezoidal in
+ *            time, D = -1/2 (F_d,old + F_d,new) . v_c dt, where
+ *            F_d = -cnv n - ct v_t,p (cnv: normal damping force)
+ *   Coulomb  |F_t| <= cap; when sliding F_t is scaled to the cap, the spring
+ *            set to F_t + ct v_t,p and the slip energy counted.
+ * touched: the contact existed in the previous step (histories hsi, hdi are
+ * valid); hso, hdo receive the new histories.  ct, cnv and pvt are 0 when
+ * !DAMP.  The tangential force is written to ft; *diss accumulates. */
+GR_INLINE void gr_tangential(const int DAMP, int touched, const double *restrict hsi, double *restrict hso,
+                             const double *restrict hdi, double *restrict hdo, double nx, double ny, double nz,
+                             double vn, double vtx, double vty, double vtz, double pvtx, double pvty, double pvtz,
+                             double ks, double ct, double cnv, double cap, double dt, double ft[3], double *diss) {
+  /* Eq. 3.4: incremental tangential spring, history rotated into the tangent
+   * plane */
+  double sx = 0, sy = 0, sz = 0;
+  if (touched) {
+    sx = hsi[0];
+    sy = hsi[1];
+    sz = hsi[2];
+    gr_rotate_history(&sx, &sy, &sz, nx, ny, nz);
+  }
+  const double s0x = sx, s0y = sy, s0z = sz;
+  sx -= ks * vtx * dt;
+  sy -= ks * vty * dt;
+  sz -= ks * vtz * dt;
+  double ftx = sx, fty = sy, ftz = sz;
+  if (DAMP) {
+    ftx -= ct * pvtx;
+    fty -= ct * pvty;
+    ftz -= ct * pvtz;
+    /* damping work, trapezoidal in time (second order like the integrator):
+     * D = -1/2 (F_d,old + F_d,new) . v_c dt */
+    const double dfx = -cnv * nx - ct * pvtx, dfy = -cnv * ny - ct * pvty, dfz = -cnv * nz - ct * pvtz;
+    double ox = 0, oy = 0, oz = 0;
+    if (touched) {
+      ox = hdi[0];
+      oy = hdi[1];
+      oz = hdi[2];
+    }
+    *diss -= 0.5 * dt * ((ox + dfx) * (vn * nx + vtx) + (oy + dfy) * (vn * ny + vty) + (oz + dfz) * (vn * nz + vtz));
+    hdo[0] = dfx;
+    hdo[1] = dfy;
+    hdo[2] = dfz;
+  }
+  /* Coulomb cap */
+  const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
+  if (ft2 > cap * cap) {
+    /* sliding: energy of the slip = -(work of the mean spring force on the
+     * tangential displacement u = v_t dt) - (change of spring energy);
+     * zero to round-off while sticking, mu |F_n| |slip| when sliding */
+    const double sc = cap / sqrt(ft2);
+    ftx *= sc;
+    fty *= sc;
+    ftz *= sc;
+    sx = ftx + ct * pvtx;
+    sy = fty + ct * pvty;
+    sz = ftz + ct * pvtz;
+    *diss += -0.5 * dt * ((s0x + sx) * vtx + (s0y + sy) * vty + (s0z + sz) * vtz) -
+             ((sx * sx + sy * sy + sz * sz) - (s0x * s0x + s0y * s0y + s0z * s0z)) / (2.0 * ks);
+  }
+  hso[0] = sx;
+  hso[1] = sy;
+  hso[2] = sz;
+  ft[0] = ftx;
+  ft[1] = fty;
+  ft[2] = ftz;
+}
+
+/* Rolling step of a contact (Jiang; rolling_jiang.h): the previous moment
+ * (if touched) rotated into the tangent plane, updated with dw = w_i - w_j
+ * (w_i against a wall), stiffness kr and cap mp; the new moment on i is
+ * written to m and to the history hro; returns the dissipated energy. */
+GR_INLINE double gr_rolling_step(int touched, const double *restrict hri, double *restrict hro, double nx, double ny,
+                                 double nz, double dwx, double dwy, double dwz, double dt, double kr, double mp,
+                                 double m[3]) {
+  double mx = 0, my = 0, mz = 0;
+  if (touched) {
+    mx = hri[0];
+    my = hri[1];
+    mz = hri[2];
+    gr_rotate_history(&mx, &my, &mz, nx, ny, nz);
+  }
+  const double d = gr_rolling_jiang(&mx, &my, &mz, dwx, dwy, dwz, nx, ny, nz, dt, kr, mp);
+  hro[0] = mx;
+  hro[1] = my;
+  hro[2] = mz;
+  m[0] = mx;
+  m[1] = my;
+  m[2] = mz;
+  return d;
+}
+
+#endif
