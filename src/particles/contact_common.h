@@ -10,6 +10,7 @@
 
 #include "particles_internal.h"
 #include "rolling_jiang.h"
+#include "contact_release.h"
 
 #include <math.h>
 
@@ -156,6 +157,63 @@ GR_INLINE double gr_rolling_step(int touched, const double *restrict hri, double
   m[1] = my;
   m[2] = mz;
   return d;
+}
+
+/* Prefetch the histories of the pairs of particle i + 4 (a few ahead). */
+GR_INLINE void gr_prefetch_row(const int ROLL, int64_t i, int64_t end, const int64_t *restrict pf,
+                               const double *restrict hsin, const unsigned char *restrict tin,
+                               const double *restrict hrin) {
+#if defined(__GNUC__)
+  if (i + 4 < end) {
+    const int64_t kk = pf[i + 4];
+    __builtin_prefetch(hsin + 3 * kk);
+    __builtin_prefetch(tin + kk);
+    if (ROLL) __builtin_prefetch(hrin + 3 * kk);
+  }
+#else
+  (void)ROLL, (void)i, (void)end, (void)pf, (void)hsin, (void)tin, (void)hrin;
+#endif
+}
+
+/* The lean distance filter over one block [k0, k1) (k1 - k0 <= 64) of the
+ * pair row of particle i (centre xi, yi, zi, radius ri): the offsets from k0
+ * of the touching pairs go to kt (their number is returned); a pair that
+ * stops touching gets tout = 0 and, if it touched before, its energy account
+ * closed (contact_release.h) into *diss.  SPRINGS: the law's spring
+ * stiffnesses are constant, so the spring energies released are counted
+ * (linear law: K_s, K_r = beta K_s rbar^2 from the pair table); 0 skips them
+ * (Hertz-Mindlin, whose stiffnesses depend on the overlap). */
+GR_INLINE int gr_filter_block(const int ROLL, const int DAMP, const int SPRINGS, int64_t i, int64_t k0, int64_t k1,
+                              double xi, double yi, double zi, double ri, const double *restrict x,
+                              const double *restrict v, const double *restrict w, const int32_t *restrict pj,
+                              const int *restrict mat, const gr_pair *restrict row, const unsigned char *restrict tin,
+                              unsigned char *restrict tout, const double *restrict hsin, const double *restrict hrin,
+                              const double *restrict hdin, double dt, int32_t kt[64], double *diss) {
+  int nt = 0;
+  for (int64_t k = k0; k < k1; k++) {
+    const int64_t j = pj[k];
+    const double dx = xi - x[4 * j], dy = yi - x[4 * j + 1], dz = zi - x[4 * j + 2];
+    const double rj = x[4 * j + 3];
+    const double rsum = ri + rj;
+    const double r2 = dx * dx + dy * dy + dz * dz;
+    if (r2 < rsum * rsum) {
+      kt[nt++] = (int32_t)(k - k0);
+      continue;
+    }
+    if (tin[k]) {
+      /* the contact opens: close its energy account */
+      const double rr = sqrt(r2);
+      const double nn[3] = {dx / rr, dy / rr, dz / rr};
+      const double vr[3] = {v[3 * i] - v[3 * j], v[3 * i + 1] - v[3 * j + 1], v[3 * i + 2] - v[3 * j + 2]};
+      const double arm[3] = {ri * w[3 * i] + rj * w[3 * j], ri * w[3 * i + 1] + rj * w[3 * j + 1],
+                             ri * w[3 * i + 2] + rj * w[3 * j + 2]};
+      const double dw[3] = {w[3 * i] - w[3 * j], w[3 * i + 1] - w[3 * j + 1], w[3 * i + 2] - w[3 * j + 2]};
+      *diss += gr_release(nn, vr, arm, dw, dt, hsin + 3 * k, SPRINGS ? row[mat[j]].ks : 0.0, ROLL ? hrin + 3 * k : NULL,
+                          SPRINGS ? row[mat[j]].beta_ks * 0.25 * rsum * rsum : 0.0, DAMP ? hdin + 3 * k : NULL);
+    }
+    tout[k] = 0;
+  }
+  return nt;
 }
 
 #endif

@@ -16,7 +16,6 @@
  * tangential energy balance closes only to first order). */
 #include "particles_internal.h"
 #include "contact_common.h"
-#include "contact_release.h"
 
 #include <math.h>
 
@@ -32,44 +31,14 @@ GR_INLINE void hertz_range(granula_particles *ps, int64_t begin, int64_t end, gr
     const gr_pair *restrict row = pt + (int64_t)mat[i] * nm;
     double fx = 0, fy = 0, fz = 0, tx = 0, ty = 0, tz = 0, diss = 0, wwork = 0;
 
-#if defined(__GNUC__)
-    /* histories of the pairs of a particle a few ahead */
-    if (i + 4 < end) {
-      const int64_t kk = pf[i + 4];
-      __builtin_prefetch(hsin + 3 * kk);
-      __builtin_prefetch(tin + kk);
-      if (ROLL) __builtin_prefetch(hrin + 3 * kk);
-    }
-#endif
+    gr_prefetch_row(ROLL, i, end, pf, hsin, tin, hrin);
     /* two loops per block of the row: a lean distance filter, then the
      * contact law on the touching pairs only (fewer live registers) */
     for (int64_t k0 = pf[i]; k0 < pf[i + 1]; k0 += 64) {
       const int64_t k1 = k0 + 64 < pf[i + 1] ? k0 + 64 : pf[i + 1];
       int32_t kt[64];
-      int nt = 0;
-      for (int64_t k = k0; k < k1; k++) {
-        const int64_t j = pj[k];
-        const double dx = xi - x[4 * j], dy = yi - x[4 * j + 1], dz = zi - x[4 * j + 2];
-        const double rj = x[4 * j + 3];
-        const double rsum = ri + rj;
-        const double r2 = dx * dx + dy * dy + dz * dz;
-        if (r2 < rsum * rsum) {
-          kt[nt++] = (int32_t)(k - k0);
-          continue;
-        }
-        if (tin[k]) {
-          /* the contact opens: close its energy account */
-          const double rr = sqrt(r2);
-          const double nn[3] = {dx / rr, dy / rr, dz / rr};
-          const double vr[3] = {v[3 * i] - v[3 * j], v[3 * i + 1] - v[3 * j + 1], v[3 * i + 2] - v[3 * j + 2]};
-          const double arm[3] = {ri * w[3 * i] + rj * w[3 * j], ri * w[3 * i + 1] + rj * w[3 * j + 1],
-                                 ri * w[3 * i + 2] + rj * w[3 * j + 2]};
-          const double dw[3] = {w[3 * i] - w[3 * j], w[3 * i + 1] - w[3 * j + 1], w[3 * i + 2] - w[3 * j + 2]};
-          diss += gr_release(nn, vr, arm, dw, dt, hsin + 3 * k, 0.0, ROLL ? hrin + 3 * k : NULL, 0.0,
-                             DAMP ? hdin + 3 * k : NULL);
-        }
-        tout[k] = 0;
-      }
+      const int nt = gr_filter_block(ROLL, DAMP, 0, i, k0, k1, xi, yi, zi, ri, x, v, w, pj, mat, row, tin, tout, hsin,
+                                     hrin, hdin, dt, kt, &diss);
       for (int t = 0; t < nt; t++) {
         const int64_t k = k0 + kt[t];
         const int64_t j = pj[k];
