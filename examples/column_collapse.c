@@ -19,7 +19,11 @@
  * thesis (Ch. 5.1).  Only the public API is used.
  *
  * Usage: column_collapse [a [L0_in_diameters [threads]]]
- *        defaults: a = 3.3, L0 = 10 D (rounded to whole 2.5 mm floor pitches), all cores.
+ *        defaults: a = 3.3, L0 = 10 D (rounded to whole 2.5 mm floor pitches), one thread.
+ *        (About 1,400 grains are too few to share: on 2 cores the hand-off to a
+ *        second thread costs more per step than it saves, measured 148 s on 2
+ *        threads against 103 s on one, same result to the bit.  Pass 0 for all cores
+ *        on bigger columns.)
  * Build: cc column_collapse.c $(pkg-config --cflags --libs granula) -lm
  */
 #include <granula.h>
@@ -222,7 +226,7 @@ static int64_t insert_column(double x0, double x1, double W, double z0, double z
 int main(int argc, char **argv) {
   double a_target = argc > 1 ? atof(argv[1]) : 3.3;
   double L0_d = argc > 2 ? atof(argv[2]) : 10.0;
-  int threads = argc > 3 ? atoi(argv[3]) : 0;
+  int threads = argc > 3 ? atoi(argv[3]) : 1;
   if (!(a_target > 0.2 && a_target < 20) || !(L0_d >= 4 && L0_d <= 100)) {
     fprintf(stderr, "usage: %s [a (0.2..20) [L0 in diameters (4..100) [threads]]]\n", argv[0]);
     return EXIT_FAILURE;
