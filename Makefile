@@ -173,13 +173,21 @@ bench: deps-bench $(BENCHES)
 	@for b in $(BENCHES); do echo "== $$b"; $$b || exit 1; done
 
 VALIDATES := $(patsubst tests/validate/%.c,$(B)/validate/%,$(wildcard tests/validate/*.c))
-$(B)/validate/%: tests/validate/%.c $(STATIC)
+$(B)/validate/%: tests/validate/%.c $(STATIC) $(wildcard tests/validate/*.h)
 	@mkdir -p $(dir $@)
 	$(CC) -std=c11 -D_POSIX_C_SOURCE=200809L $(OPT) -Wall -Wextra -I. -Isrc $< -o $@ $(STATIC) $(LIBS)
 
-# Every validation run goes to the end, then the failures are listed.
-validate: deps-validate $(VALIDATES)
-	@fail=""; for v in $(VALIDATES); do echo "== $$v"; $$v || fail="$$fail $$(basename $$v)"; done; \
+# Every validation run goes to the end, then the failures are listed and
+# docs/validation.md is rewritten from the rows the programs left in
+# $(B)/validate/out (tests/validate/report.h).  VALIDATE_ONLY="a b" runs a
+# subset (the rows of earlier runs of the others stay in the report).
+VALIDATE_OUT := $(B)/validate/out
+VALIDATE_RUN := $(if $(VALIDATE_ONLY),$(addprefix $(B)/validate/,$(VALIDATE_ONLY)),$(VALIDATES))
+validate: deps-validate $(VALIDATE_RUN)
+	@mkdir -p $(VALIDATE_OUT); t0=$$(date +%s); fail=""; \
+	 for v in $(VALIDATE_RUN); do echo "== $$v"; \
+	   GRANULA_VALIDATE_OUT=$(VALIDATE_OUT) $$v || fail="$$fail $$(basename $$v)"; done; \
+	 sh tests/validate/report.sh $(VALIDATE_OUT) $$(( $$(date +%s) - t0 )); \
 	 if [ -n "$$fail" ]; then echo "validate: FAILED:$$fail"; exit 1; else echo "validate: all passed"; fi
 
 clean:
