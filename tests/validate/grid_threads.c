@@ -2,6 +2,7 @@
  * cells with inflow, outflow, open top, gravity, a porous sphere and
  * k-epsilon, run on 1 and 2 threads, must give bitwise identical fields. */
 #include "granula.h"
+#include "report.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -54,11 +55,21 @@ int main(void) {
   double *u1 = malloc(3 * m * sizeof(double)), *u2 = malloc(3 * m * sizeof(double));
   double *p1 = malloc(m * sizeof(double)), *p2 = malloc(m * sizeof(double));
   double *k1 = malloc(m * sizeof(double)), *k2 = malloc(m * sizeof(double));
+  double t0 = vr_now();
   run(1, u1, p1, k1);
   run(2, u2, p2, k2);
   int same = !memcmp(u1, u2, 3 * m * sizeof(double)) && !memcmp(p1, p2, m * sizeof(double)) &&
              !memcmp(k1, k2, m * sizeof(double));
   printf("1 vs 2 threads, %zu cells, 10 PISO + k-epsilon steps: %s\n", m, same ? "bitwise identical" : "DIFFERENT");
+  vr_report r;
+  vr_open(&r, "grid_threads");
+  const char *E = "Fluid grid: thread-count invariance";
+  vr_text(&r, E,
+          "A 64 x 40 x 48 grid (1.2e5 cells) with velocity inflow, outflow, an open top, gravity, a porous sphere "
+          "and k-epsilon, 10 PISO steps on 1 and on 2 threads; velocity, pressure and k must agree bit for bit.");
+  vr_row(&r, E, "1 vs 2 threads, u, p, k", same ? "bitwise identical" : "DIFFERENT", "—", "bitwise identical",
+         "—", vr_now() - t0, same ? VR_PASS : VR_FAIL, "");
+  vr_close(&r);
   printf(same ? "PASS\n" : "FAIL\n");
   return !same;
 }
