@@ -309,6 +309,21 @@ GRANULA_API int granula_particles_get_contacts(const granula_particles *ps, int6
  * are no free particles.  granula_particles_step refuses dt above it. */
 GRANULA_API int granula_particles_critical_timestep(const granula_particles *ps, double *dt);
 
+/* Configuration queries (copies out what the setters stored).
+ * The box: lo, hi and the periodic flags (0 or 1) of granula_particles_set_box;
+ * without a box (the default) lo = -INFINITY, hi = +INFINITY, periodic = 0
+ * on every axis.  Any pointer may be NULL.  GRANULA_E_INVALID if ps is NULL. */
+GRANULA_API int granula_particles_get_box(const granula_particles *ps, double lo[3], double hi[3], int periodic[3]);
+/* The time step of granula_particles_set_timestep, s (0 if never set).
+ * GRANULA_E_INVALID if ps or dt is NULL. */
+GRANULA_API int granula_particles_get_timestep(const granula_particles *ps, double *dt);
+/* Gravity, m/s^2 (default 0).  GRANULA_E_INVALID if ps or g is NULL. */
+GRANULA_API int granula_particles_get_gravity(const granula_particles *ps, double g[3]);
+/* The context ps was created in: borrowed (not retained), valid while ps
+ * lives.  NULL if ps is NULL.  Lets code that holds only the handle report
+ * errors or create sibling handles in the same context. */
+GRANULA_API granula_ctx *granula_particles_context(const granula_particles *ps);
+
 /* ---- particles: end ---- */
 
 /* ======================================================================
@@ -445,6 +460,19 @@ GRANULA_API int granula_grid_get_geometry(const granula_grid *g, int64_t n[3], d
  * the flux leaving through that side. */
 GRANULA_API int granula_grid_boundary_flux(const granula_grid *g, int face, double *mass_flux);
 
+/* Configuration queries (copies out what the setters stored).
+ * Fluid density (kg/m^3) and viscosity (Pa s); either pointer may be NULL.
+ * GRANULA_E_INVALID if g is NULL. */
+GRANULA_API int granula_grid_get_fluid(const granula_grid *g, double *density, double *viscosity);
+/* Gravity, m/s^2 (default 0).  GRANULA_E_INVALID if g or gravity is NULL. */
+GRANULA_API int granula_grid_get_gravity(const granula_grid *g, double gravity[3]);
+/* Boundary condition of face 0..5 (x-, x+, y-, y+, z-, z+): its GRANULA_BC_*
+ * type and value as stored by granula_grid_set_bc (a no-slip wall keeps only
+ * its tangential velocity: the normal component reads 0).  type or value
+ * may be NULL.  GRANULA_E_INVALID if g is NULL or face is out of range.  An
+ * axis is periodic when both of its faces are GRANULA_BC_PERIODIC. */
+GRANULA_API int granula_grid_get_bc(const granula_grid *g, int face, int *type, double value[3]);
+
 /* ---- grid: end ---- */
 
 /* ======================================================================
@@ -534,7 +562,14 @@ GRANULA_API int granula_drag_particle(granula_ctx *ctx, int model, int cd_law, d
  * with GRANULA_E_STATE.  The coupling fields of every particle
  * (GRANULA_P_EXTERNAL_FORCE, GRANULA_P_DRAG_COEFF, GRANULA_P_DRAG_VELOCITY)
  * and the grid's porosity, source and exchange fields are owned by the
- * coupler from now on.  On failure *c is NULL. */
+ * coupler from now on.  The fluid density and viscosity used by the drag
+ * laws are the grid's (granula_grid_get_fluid); the periodic axes are those
+ * of the particle box (granula_particles_get_box), which must equal the
+ * grid's (an axis whose two faces are GRANULA_BC_PERIODIC), else
+ * GRANULA_E_INVALID: set the box and the grid's boundaries first.  Both are
+ * read again at every granula_coupler_update / _step, so later changes to
+ * the grid's fluid are followed; axes that no longer agree then give
+ * GRANULA_E_STATE.  On failure *c is NULL. */
 GRANULA_API int granula_coupler_create(granula_ctx *ctx, granula_particles *ps, granula_grid *g,
                                        granula_coupler **c);
 /* Destroy (NULL accepted).  Resets the particles' coupling fields to zero. */
@@ -559,13 +594,15 @@ GRANULA_API int granula_coupler_set_substeps(granula_coupler *c, int k);
  * context has more than one thread the step returns GRANULA_E_STATE (give
  * ps and g separate contexts, or keep one thread per context). */
 GRANULA_API int granula_coupler_set_mode(granula_coupler *c, int mode);
-/* Fluid density (kg/m^3) and viscosity (Pa s) used by the drag laws; they
- * must equal the grid's (granula_grid_set_fluid; the grid has no getter).
- * Default: water, 1000 and 1.0e-3 (the grid's default). */
+/* Deprecated, kept for ABI stability; a no-op.  The coupler takes the
+ * fluid from the grid (set it with granula_grid_set_fluid).  The arguments
+ * are still checked (finite, > 0: else GRANULA_E_INVALID); values that
+ * differ from the grid's are ignored with a warning in the log. */
 GRANULA_API int granula_coupler_set_fluid(granula_coupler *c, double density, double viscosity);
-/* Periodic axes (nonzero = periodic) of the particle box and the grid, which
- * must agree: the porosity of a particle near a periodic face wraps to the
- * other side, and the pressure gradient wraps.  Default: none. */
+/* Deprecated, kept for ABI stability; a no-op.  The periodic axes are the
+ * particle box's and the grid's, which must agree (see
+ * granula_coupler_create).  periodic must not be NULL (GRANULA_E_INVALID);
+ * flags that differ from the box's are ignored with a warning in the log. */
 GRANULA_API int granula_coupler_set_periodic(granula_coupler *c, const int periodic[3]);
 /* Compute porosity, interpolation and forces for the current state and
  * hand them to ps and g, without stepping. */

@@ -550,6 +550,75 @@ START_TEST(coupler_nomem) {
 }
 END_TEST
 
+/* The coupler takes the fluid from the grid and the periodic axes from the particle box and the
+ * grid (granula_grid_get_fluid / _get_bc, granula_particles_get_box); the deprecated setters are
+ * checked no-ops that warn; a periodicity mismatch is refused at create and at step. */
+static void count_warn(void *user, int level, const char *msg) {
+  (void)msg;
+  if (level == GRANULA_LOG_WARN) ++*(int *)user;
+}
+
+START_TEST(engine_configuration) {
+  const int64_t n[3] = {3, 3, 3};
+  const double lo[3] = {0, 0, 0}, hi[3] = {0.03, 0.03, 0.03};
+  const int per[3] = {1, 1, 0};
+  scene s;
+  scene_make(&s, n, lo, hi, 2650, 10, 1e-5, per, 0);
+  int warns = 0;
+  GR_OK(s.ctx, granula_ctx_set_log(s.ctx, GRANULA_LOG_WARN, count_warn, &warns));
+  double pos[3] = {0.015, 0.015, 0.015}, r = 1e-3, cc = 0;
+  GR_OK(s.ctx, granula_particles_add(s.ps, 1, pos, NULL, &r, &s.mat, NULL));
+  GR_OK(s.ctx, granula_coupler_set_drag(s.c, GRANULA_DRAG_STOKES)); /* c = 3 pi mu d exactly */
+  GR_OK(s.ctx, granula_coupler_update(s.c));
+  GR_OK(s.ctx, granula_particles_get(s.ps, GRANULA_P_DRAG_COEFF, 0, 1, &cc));
+  ck_assert_double_eq_tol(cc, 3 * PI * MU * 2e-3, 1e-15 * cc);
+  /* a new grid viscosity is followed at the next update; the deprecated setter cannot override it */
+  GR_OK(s.ctx, granula_grid_set_fluid(s.g, 1260, 1.4));
+  GR_OK(s.ctx, granula_coupler_set_fluid(s.c, RHO, MU));
+  ck_assert_int_eq(warns, 1);
+  GR_OK(s.ctx, granula_coupler_set_fluid(s.c, 1260, 1.4)); /* agrees: silent */
+  ck_assert_int_eq(warns, 1);
+  ck_assert_int_eq(granula_coupler_set_fluid(s.c, 1260, NAN), GRANULA_E_INVALID);
+  GR_OK(s.ctx, granula_coupler_update(s.c));
+  GR_OK(s.ctx, granula_particles_get(s.ps, GRANULA_P_DRAG_COEFF, 0, 1, &cc));
+  ck_assert_double_eq_tol(cc, 3 * PI * 1.4 * 2e-3, 1e-15 * cc);
+  /* set_periodic: agreeing flags are silent, others warn and change nothing */
+  const int other[3] = {0, 0, 1};
+  GR_OK(s.ctx, granula_coupler_set_periodic(s.c, per));
+  ck_assert_int_eq(warns, 1);
+  GR_OK(s.ctx, granula_coupler_set_periodic(s.c, other));
+  ck_assert_int_eq(warns, 2);
+  ck_assert_int_eq(granula_coupler_set_periodic(s.c, NULL), GRANULA_E_INVALID);
+  /* the deposit still wraps across the periodic x face (the ignored flags did not reach it) */
+  double edge[3] = {0.0299, 0.015, 0.015}, out[2];
+  GR_OK(s.ctx, granula_particles_add(s.ps, 1, edge, NULL, &r, &s.mat, NULL));
+  GR_OK(s.ctx, granula_coupler_set_porosity(s.c, GRANULA_POROSITY_OVERLAP, 0, 0.05));
+  GR_OK(s.ctx, granula_coupler_update(s.c));
+  double por[27];
+  GR_OK(s.ctx, granula_grid_get(s.g, GRANULA_G_POROSITY, por));
+  ck_assert(por[0 + 3 * (1 + 3 * 1)] < 1.0); /* cell (0,1,1) holds the image of the x+ overhang */
+  GR_OK(s.ctx, granula_coupler_diagnostics(s.c, GRANULA_CDIAG_SOLID_VOLUME, out));
+  ck_assert_double_eq_tol(out[0], out[1], 1e-12 * out[1]);
+  /* the grid's y axis made non-periodic after create: the next step is refused, nothing moves */
+  GR_OK(s.ctx, granula_grid_set_bc(s.g, 2, GRANULA_BC_NOSLIP, NULL));
+  GR_OK(s.ctx, granula_grid_set_bc(s.g, 3, GRANULA_BC_NOSLIP, NULL));
+  ck_assert_int_eq(granula_coupler_step(s.c, 1), GRANULA_E_STATE);
+  ck_assert_int_eq(granula_ctx_last_error(s.ctx, NULL, 0), GRANULA_E_STATE);
+  GR_OK(s.ctx, granula_coupler_diagnostics(s.c, GRANULA_CDIAG_EXCHANGES, out));
+  ck_assert(out[0] == 0);
+  /* a second coupler on the mismatched pair is refused at create */
+  granula_coupler *c2 = (granula_coupler *)1;
+  ck_assert_int_eq(granula_coupler_create(s.ctx, s.ps, s.g, &c2), GRANULA_E_INVALID);
+  ck_assert_ptr_null(c2);
+  /* agreement restored: it steps */
+  GR_OK(s.ctx, granula_grid_set_bc(s.g, 2, GRANULA_BC_PERIODIC, NULL));
+  GR_OK(s.ctx, granula_grid_set_bc(s.g, 3, GRANULA_BC_PERIODIC, NULL));
+  GR_OK(s.ctx, granula_coupler_set_substeps(s.c, 2));
+  GR_OK(s.ctx, granula_coupler_step(s.c, 1));
+  scene_free(&s);
+}
+END_TEST
+
 Suite *granula_suite_coupler(void);
 Suite *granula_suite_coupler(void) {
   Suite *s = suite_create("coupler");
@@ -568,6 +637,7 @@ Suite *granula_suite_coupler(void) {
   tcase_add_test(ta, api_errors_and_diagnostics);
   tcase_add_test(ta, empty_and_lost_particles);
   tcase_add_test(ta, coupler_nomem);
+  tcase_add_test(ta, engine_configuration);
   suite_add_tcase(s, ta);
   return s;
 }

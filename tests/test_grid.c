@@ -877,6 +877,59 @@ START_TEST(k_epsilon_api) {
 }
 END_TEST
 
+/* Configuration getters (src/grid/query.c): defaults, values set, NULL handling. */
+START_TEST(config_queries) {
+  granula_ctx *c = gr_ctx();
+  granula_grid *g = mkgrid(c, 2, 3, 4, 1, 1, 1);
+  double rho = 0, mu = 0, gv[3] = {1, 1, 1}, v[3] = {9, 9, 9};
+  int type = 0;
+  /* defaults: water, no gravity, no-slip walls at rest */
+  GR_OK(c, granula_grid_get_fluid(g, &rho, &mu));
+  ck_assert(rho == 1000.0 && mu == 1.0e-3);
+  GR_OK(c, granula_grid_get_gravity(g, gv));
+  ck_assert(gv[0] == 0 && gv[1] == 0 && gv[2] == 0);
+  for (int f = 0; f < 6; f++) {
+    GR_OK(c, granula_grid_get_bc(g, f, &type, v));
+    ck_assert(type == GRANULA_BC_NOSLIP && v[0] == 0 && v[1] == 0 && v[2] == 0);
+  }
+  const double gset[3] = {0, -1, -9.81}, lid[3] = {0.3, 0.2, 0.7}, ptop[3] = {1500, 0, 0};
+  GR_OK(c, granula_grid_set_fluid(g, 1260, 1.4));
+  GR_OK(c, granula_grid_set_gravity(g, gset));
+  GR_OK(c, granula_grid_set_bc(g, 0, GRANULA_BC_PERIODIC, NULL));
+  GR_OK(c, granula_grid_set_bc(g, 1, GRANULA_BC_PERIODIC, NULL));
+  GR_OK(c, granula_grid_set_bc(g, 4, GRANULA_BC_NOSLIP, lid));
+  GR_OK(c, granula_grid_set_bc(g, 5, GRANULA_BC_PRESSURE, ptop));
+  GR_OK(c, granula_grid_get_fluid(g, &rho, NULL));
+  ck_assert(rho == 1260);
+  GR_OK(c, granula_grid_get_fluid(g, NULL, &mu));
+  ck_assert(mu == 1.4);
+  GR_OK(c, granula_grid_get_gravity(g, gv));
+  for (int d = 0; d < 3; d++) ck_assert(gv[d] == gset[d]);
+  GR_OK(c, granula_grid_get_bc(g, 1, &type, NULL));
+  ck_assert_int_eq(type, GRANULA_BC_PERIODIC);
+  GR_OK(c, granula_grid_get_bc(g, 4, &type, v)); /* a wall keeps only its tangential velocity */
+  ck_assert(type == GRANULA_BC_NOSLIP && v[0] == 0.3 && v[1] == 0.2 && v[2] == 0.0);
+  GR_OK(c, granula_grid_get_bc(g, 5, NULL, v));
+  ck_assert(v[0] == 1500);
+  /* error paths; a refused set leaves the stored values */
+  ck_assert_int_eq(granula_grid_get_fluid(NULL, &rho, &mu), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_get_gravity(NULL, gv), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_get_gravity(g, NULL), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_get_bc(NULL, 0, &type, v), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_get_bc(g, -1, &type, v), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_get_bc(g, 6, &type, v), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_ctx_last_error(c, NULL, 0), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_set_fluid(g, -1, 1), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_grid_set_bc(g, 5, 99, NULL), GRANULA_E_INVALID);
+  GR_OK(c, granula_grid_get_fluid(g, &rho, &mu));
+  ck_assert(rho == 1260 && mu == 1.4);
+  GR_OK(c, granula_grid_get_bc(g, 5, &type, NULL));
+  ck_assert_int_eq(type, GRANULA_BC_PRESSURE);
+  GR_OK(c, granula_grid_destroy(g));
+  GR_OK(c, granula_ctx_destroy(c));
+}
+END_TEST
+
 Suite *granula_suite_grid(void) {
   Suite *s = suite_create("grid");
   TCase *t = tcase_create("api");
@@ -885,6 +938,7 @@ Suite *granula_suite_grid(void) {
   tcase_add_test(t, courant_and_rollback);
   tcase_add_test(t, velocity_set_get);
   tcase_add_test(t, allocation_failure);
+  tcase_add_test(t, config_queries);
   suite_add_tcase(s, t);
   t = tcase_create("laminar");
   tcase_set_timeout(t, 240);

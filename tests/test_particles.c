@@ -762,6 +762,50 @@ START_TEST(fixed_and_far_side) {
 }
 END_TEST
 
+/* Configuration getters (src/particles/query.c): defaults, values set, NULL handling. */
+START_TEST(config_queries) {
+  granula_ctx *c = gr_ctx();
+  granula_particles *ps = NULL;
+  GR_OK(c, granula_particles_create(c, &ps));
+  ck_assert_ptr_eq(granula_particles_context(ps), c);
+  ck_assert_ptr_null(granula_particles_context(NULL));
+  double lo[3], hi[3], g[3] = {1, 1, 1}, dt = -1;
+  int per[3] = {7, 7, 7};
+  /* defaults: no box (unbounded, non-periodic), dt unset, no gravity */
+  GR_OK(c, granula_particles_get_box(ps, lo, hi, per));
+  for (int d = 0; d < 3; d++) ck_assert(isinf(lo[d]) && lo[d] < 0 && isinf(hi[d]) && hi[d] > 0 && per[d] == 0);
+  GR_OK(c, granula_particles_get_timestep(ps, &dt));
+  ck_assert(dt == 0.0);
+  GR_OK(c, granula_particles_get_gravity(ps, g));
+  ck_assert(g[0] == 0 && g[1] == 0 && g[2] == 0);
+  const double blo[3] = {-1, 0, 2}, bhi[3] = {1, 0.5, 3}, gv[3] = {0.1, -0.2, -9.81};
+  const int bper[3] = {1, 0, 1};
+  GR_OK(c, granula_particles_set_box(ps, blo, bhi, bper));
+  GR_OK(c, granula_particles_set_timestep(ps, 2.5e-6));
+  GR_OK(c, granula_particles_set_gravity(ps, gv));
+  GR_OK(c, granula_particles_get_box(ps, lo, hi, per));
+  for (int d = 0; d < 3; d++) ck_assert(lo[d] == blo[d] && hi[d] == bhi[d] && per[d] == bper[d]);
+  GR_OK(c, granula_particles_get_box(ps, NULL, NULL, per)); /* every output optional */
+  GR_OK(c, granula_particles_get_box(ps, NULL, NULL, NULL));
+  GR_OK(c, granula_particles_get_timestep(ps, &dt));
+  ck_assert(dt == 2.5e-6);
+  GR_OK(c, granula_particles_get_gravity(ps, g));
+  for (int d = 0; d < 3; d++) ck_assert(g[d] == gv[d]);
+  /* error paths: NULL handle, NULL output; a failed set leaves the stored values */
+  ck_assert_int_eq(granula_particles_get_box(NULL, lo, hi, per), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_particles_get_timestep(NULL, &dt), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_particles_get_timestep(ps, NULL), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_ctx_last_error(c, NULL, 0), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_particles_get_gravity(NULL, g), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_particles_get_gravity(ps, NULL), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_particles_set_timestep(ps, -1.0), GRANULA_E_INVALID);
+  GR_OK(c, granula_particles_get_timestep(ps, &dt));
+  ck_assert(dt == 2.5e-6);
+  GR_OK(c, granula_particles_destroy(ps));
+  GR_OK(c, granula_ctx_destroy(c));
+}
+END_TEST
+
 Suite *granula_suite_particles(void);
 Suite *granula_suite_particles(void) {
   Suite *s = suite_create("particles");
@@ -782,6 +826,7 @@ Suite *granula_suite_particles(void) {
   tcase_add_test(t, floor_weight_linear_hertz);
   tcase_add_test(t, mixing_and_override);
   tcase_add_test(t, fixed_and_far_side);
+  tcase_add_test(t, config_queries);
   suite_add_tcase(s, t);
   return s;
 }

@@ -48,6 +48,8 @@ def ret_token(fn):
         return SCALAR_TOKENS[r]
     if r == "const char *":
         return "s"
+    if re.match(r"^granula_\w+ \*$", r):  # a borrowed handle (granula_particles_context)
+        return "h"
     raise ValueError("%s: no ctypes mapping for return type '%s'" % (fn.name, fn.ret))
 
 

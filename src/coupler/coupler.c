@@ -297,6 +297,30 @@ static int dem_interval(granula_coupler *c, double *dt) {
   return GRANULA_OK;
 }
 
+/* ------------------------------------------------------------ configuration from the engines */
+
+/* The fluid properties from the grid and the periodic axes from the particle box and the grid's
+ * boundary conditions (an axis is periodic for the grid when both of its faces are periodic).
+ * Returns `mismatch` (GRANULA_E_INVALID at create, GRANULA_E_STATE later), naming the axis, when
+ * the two disagree. */
+static int engine_config(granula_ctx *ctx, const granula_particles *ps, const granula_grid *g, const char *fn,
+                         int mismatch, double *rho, double *mu, int periodic[3]) {
+  int pp[3], st;
+  if ((st = granula_grid_get_fluid(g, rho, mu)) || (st = granula_particles_get_box(ps, NULL, NULL, pp))) return st;
+  for (int d = 0; d < 3; d++) {
+    int t0 = 0, t1 = 0;
+    if ((st = granula_grid_get_bc(g, 2 * d, &t0, NULL)) || (st = granula_grid_get_bc(g, 2 * d + 1, &t1, NULL))) return st;
+    const int gp = t0 == GRANULA_BC_PERIODIC && t1 == GRANULA_BC_PERIODIC;
+    if (gp != (pp[d] != 0))
+      return granula__error(ctx, mismatch,
+                            "%s: axis %c is %speriodic for the particles but %speriodic for the grid (set the particle "
+                            "box and both grid faces of the axis alike)",
+                            fn, "xyz"[d], pp[d] ? "" : "not ", gp ? "" : "not ");
+    periodic[d] = gp;
+  }
+  return GRANULA_OK;
+}
+
 /* ------------------------------------------------------------ public */
 
 int granula_coupler_create(granula_ctx *ctx, granula_particles *ps, granula_grid *g, granula_coupler **out) {
@@ -305,8 +329,11 @@ int granula_coupler_create(granula_ctx *ctx, granula_particles *ps, granula_grid
   if (!ps || !g || !out) return granula__error(ctx, GRANULA_E_INVALID, "granula_coupler_create: NULL argument");
   int64_t n[3];
   double lo[3], hi[3], h[3];
+  double rho_f = 0, mu = 0;
+  int per[3];
   int st = granula_grid_get_geometry(g, n, lo, hi, h);
   if (st) return st;
+  if ((st = engine_config(ctx, ps, g, "granula_coupler_create", GRANULA_E_INVALID, &rho_f, &mu, per))) return st;
   granula_coupler *c = granula__calloc(ctx, 1, sizeof *c);
   if (!c) return granula__error(ctx, GRANULA_E_NOMEM, "granula_coupler_create: out of memory");
   c->ctx = ctx;
@@ -318,13 +345,13 @@ int granula_coupler_create(granula_ctx *ctx, granula_particles *ps, granula_grid
   c->mode = GRANULA_COUPLE_SEQUENTIAL;
   c->substeps = 100;
   c->min_porosity = 0.05;
-  c->rho_f = 1000.0;
-  c->mu = 1.0e-3;
+  c->rho_f = rho_f;
+  c->mu = mu;
   for (int d = 0; d < 3; d++) {
     c->cg.n[d] = n[d];
     c->cg.lo[d] = lo[d];
     c->cg.h[d] = h[d];
-    c->cg.periodic[d] = 0;
+    c->cg.periodic[d] = per[d];
     c->box[d] = hi[d] - lo[d];
   }
   c->ncells = n[0] * n[1] * n[2];
@@ -433,28 +460,53 @@ int granula_coupler_set_mode(granula_coupler *c, int mode) {
   return GRANULA_OK;
 }
 
+/* Deprecated (kept for ABI stability): the coupler takes the fluid from the grid at create and at
+ * every step.  The arguments are still validated; a value that differs from the grid's is ignored
+ * with a warning. */
 int granula_coupler_set_fluid(granula_coupler *c, double density, double viscosity) {
   if (!c) return GRANULA_E_INVALID;
   if (!(density > 0.0) || !isfinite(density) || !(viscosity > 0.0) || !isfinite(viscosity))
     return granula__error(c->ctx, GRANULA_E_INVALID, "granula_coupler_set_fluid: density %g, viscosity %g", density,
                           viscosity);
-  c->rho_f = density;
-  c->mu = viscosity;
-  c->ready = 0;
+  double rho = 0, mu = 0;
+  int st = granula_grid_get_fluid(c->g, &rho, &mu);
+  if (st) return st;
+  if (density != rho || viscosity != mu)
+    granula__log(c->ctx, GRANULA_LOG_WARN,
+                 "granula_coupler_set_fluid (deprecated): density %g, viscosity %g ignored; the coupler uses the "
+                 "grid's %g, %g (set them with granula_grid_set_fluid)",
+                 density, viscosity, rho, mu);
   return GRANULA_OK;
 }
 
+/* Deprecated (kept for ABI stability): the periodic axes come from the particle box and the grid's
+ * boundary conditions.  A differing argument is ignored with a warning. */
 int granula_coupler_set_periodic(granula_coupler *c, const int periodic[3]) {
   if (!c) return GRANULA_E_INVALID;
   if (!periodic) return granula__error(c->ctx, GRANULA_E_INVALID, "granula_coupler_set_periodic: NULL");
-  for (int d = 0; d < 3; d++) c->cg.periodic[d] = periodic[d] != 0;
-  c->ready = 0;
+  int pp[3], st = granula_particles_get_box(c->ps, NULL, NULL, pp);
+  if (st) return st;
+  for (int d = 0; d < 3; d++)
+    if ((periodic[d] != 0) != (pp[d] != 0)) {
+      granula__log(c->ctx, GRANULA_LOG_WARN,
+                   "granula_coupler_set_periodic (deprecated): axis %c ignored; the coupler uses the periodicity of "
+                   "the particle box and the grid (%speriodic)",
+                   "xyz"[d], pp[d] ? "" : "not ");
+      break;
+    }
   return GRANULA_OK;
 }
 
 int granula_coupler_update(granula_coupler *c) {
   if (!c) return GRANULA_E_INVALID;
-  int st;
+  int st, per[3];
+  double rho_f = 0, mu = 0;
+  /* the host may have changed the fluid or the boundaries since create: follow the grid, and refuse
+   * periodic axes that no longer agree */
+  if ((st = engine_config(c->ctx, c->ps, c->g, "granula_coupler_update", GRANULA_E_STATE, &rho_f, &mu, per)))
+    return st;
+  c->rho_f = rho_f, c->mu = mu;
+  for (int d = 0; d < 3; d++) c->cg.periodic[d] = per[d];
   if ((st = read_particles(c)) || (st = build_porosity(c)) || (st = gather_forces(c))) {
     c->ready = 0;
     return st;
