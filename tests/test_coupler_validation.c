@@ -82,7 +82,13 @@ START_TEST(sedimentation_reduced) {
    * weight by ~v_h / (g' T_dep) ~ 10% in this short prism (g' = g (1 - rho_f/rho_s), T_dep ~ 0.3 s) */
   ck_assert_msg(fabs(F.tmean - 1) < 0.15, "total base stress %g of the weight", F.tmean);
   ck_assert_msg(fabs(F.diss - 0.80) < 0.07, "dissipated fraction %g", F.diss);
-  ck_assert_msg(L.d50[0] > L.d50[2], "no segregation: base %g top %g", L.d50[0], L.d50[2]);
+  /* coarse grains end lower than they started: the diameter / rank-change correlation is
+   * negative, here beyond 2 standard deviations of its no-segregation spread 1/sqrt(N) */
+  double corr = 0;
+  ck_assert_int_eq(cp_sed_rank_corr(&s, &corr), GRANULA_OK);
+  printf("segregation: diameter / height-rank change correlation %.3f (1/sqrt(N) = %.3f)\n", corr, 1 / sqrt((double)s.n));
+  fflush(stdout);
+  ck_assert_msg(corr < -2 / sqrt((double)s.n), "no segregation: correlation %g", corr);
   free(rows);
   cp_sed_free(&s);
 }

@@ -75,6 +75,7 @@ typedef struct {
   int wall, n, ncell[3];
   double W, H, hz, vs, hs, n0, e0; /* solid volume, suspension height, porosity, analytic excess */
   double *rad, *pos, *vel, *coord, *p;   /* scratch */
+  double *z0;                            /* initial heights, in id order */
   double E0;                             /* initial potential energy sum m g z, J */
   double zcm0;                           /* initial mass centre height */
 } cp_sed;
@@ -89,7 +90,7 @@ static inline void cp_sed_free(cp_sed *s) {
   granula_grid_destroy(s->g);
   granula_particles_destroy(s->ps);
   granula_ctx_destroy(s->ctx);
-  free(s->rad), free(s->pos), free(s->vel), free(s->coord), free(s->p);
+  free(s->rad), free(s->pos), free(s->vel), free(s->coord), free(s->p), free(s->z0);
   memset(s, 0, sizeof *s);
 }
 
@@ -121,6 +122,9 @@ static inline int cp_sed_make(cp_sed *s, const cp_sed_config *cf) {
     double v = 4.0 / 3.0 * CP_PI * r * r * r;
     s->pos[3 * n] = x, s->pos[3 * n + 1] = y, s->pos[3 * n + 2] = z, s->rad[n] = r, vs += v, zm += v * z, m += v, n++;
   }
+  s->z0 = malloc(sizeof(double) * (size_t)N);
+  if (!s->z0) return GRANULA_E_NOMEM;
+  for (int i = 0; i < N; i++) s->z0[i] = s->pos[3 * i + 2];
   s->vs = vs, s->hs = 0.98 * H, s->n0 = 1 - vs / (W * W * s->hs), s->zcm0 = zm / m;
   s->e0 = cp_sed_excess_analytic(s);
 
@@ -260,6 +264,41 @@ static inline int cp_sed_layers_measure(cp_sed *s, cp_sed_layers *o) {
   o->zcm = zm / vm;
   o->solid_fraction = s->vs / (s->W * s->W * 2 * o->zcm);
   free(zr), free(d);
+  return GRANULA_OK;
+}
+
+/* Segregation independent of the initial sampling: the correlation (Pearson) between a grain's
+ * diameter and the change of its height rank (rank / N by the height of its lowest point, 0 =
+ * lowest) from the start; negative
+ * when coarse grains end lower than they started relative to the others.  Without segregation
+ * it is ~0 with a standard deviation of 1/sqrt(N). */
+static inline int cp_sed_rank_corr(cp_sed *s, double *corr) {
+  granula_ctx *ctx = s->ctx;
+  int64_t np;
+  CP_TRY(ctx, granula_particles_count(s->ps, &np));
+  if (np != s->n) return GRANULA_E_STATE; /* a grain left the box */
+  CP_TRY(ctx, granula_particles_get(s->ps, GRANULA_P_POSITION, 0, np, s->pos));
+  CP_TRY(ctx, granula_particles_get(s->ps, GRANULA_P_RADIUS, 0, np, s->rad));
+  double *a = malloc(sizeof(double) * 2 * (size_t)np), *dr = malloc(sizeof(double) * (size_t)np);
+  if (!a || !dr) return free(a), free(dr), GRANULA_E_NOMEM;
+  for (int pass = 0; pass < 2; pass++) {
+    for (int64_t i = 0; i < np; i++) /* the height of the grain's lowest point: in a thin deposit the centre
+                                        * height of a coarse grain on the floor exceeds a fine one's by geometry */
+      a[2 * i] = (pass ? s->pos[3 * i + 2] : s->z0[i]) - s->rad[i], a[2 * i + 1] = (double)i;
+    qsort(a, (size_t)np, 2 * sizeof(double), cp_dcmp);
+    for (int64_t k = 0; k < np; k++) {
+      const int64_t i = (int64_t)a[2 * k + 1];
+      dr[i] = pass ? dr[i] + (double)k / np : -(double)k / np;
+    }
+  }
+  double md = 0, mr = 0, sdd = 0, srr = 0, sdr = 0;
+  for (int64_t i = 0; i < np; i++) md += 2 * s->rad[i] / np, mr += dr[i] / np;
+  for (int64_t i = 0; i < np; i++) {
+    const double x = 2 * s->rad[i] - md, y = dr[i] - mr;
+    sdd += x * x, srr += y * y, sdr += x * y;
+  }
+  *corr = sdd > 0 && srr > 0 ? sdr / sqrt(sdd * srr) : 0;
+  free(a), free(dr);
   return GRANULA_OK;
 }
 

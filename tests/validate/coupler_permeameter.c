@@ -34,18 +34,10 @@ static double dt_fluid(const cp_bed *b, double i) {
   return dt < 5e-3 ? dt : 5e-3;
 }
 
-/* uniform: the bed's porosity is uniform (the steady state does not depend on the fluid step);
- * otherwise 5e-4 s: with a porosity that varies between cells the steady state of the fluid
- * solver depends on its step (22^3 lattice: k = 0.497, 0.580, 0.735 m/s at 5e-3, 1e-3, 5e-4 s),
- * so those runs use the smallest step affordable here (see docs/theory-coupling.md) */
-static void flow_dt(const cp_bed *b, int m, int method, double sm, double i, double dt, cp_flow *f) {
-  int st = cp_bed_flow(b, MODELS[m], method, sm, i, dt, T_MAX, f);
-  if (st) {
-    fprintf(stderr, "coupler_permeameter: flow run failed (%s)\n", granula_status_name(st));
-    exit(2);
-  }
-}
-
+/* With a porosity that varies from cell to cell the steady state of the fluid solver depends on
+ * its step (a grid issue, reproduced without the coupler; docs/theory-coupling.md): 22^3
+ * lattice, thesis Di Felice, k = 0.497, 0.580, 0.735 m/s at 5e-3, 1e-3, 5e-4 s.  Those rows
+ * (information only) use the same steps as the others and say so. */
 static void flow(const cp_bed *b, int m, int method, double sm, double i, cp_flow *f) {
   int st = cp_bed_flow(b, MODELS[m], method, sm, i, dt_fluid(b, i), T_MAX, f);
   if (st) {
@@ -102,12 +94,13 @@ int main(void) {
   for (int sm = 0; sm < 2; sm++) {
     double t0 = vr_now();
     cp_flow f;
-    flow_dt(&A22, 0, GRANULA_POROSITY_OVERLAP, sm ? A22.L / 10 : 0.0, I0, 5e-4, &f);
+    flow(&A22, 0, GRANULA_POROSITY_OVERLAP, sm ? A22.L / 10 : 0.0, I0, &f);
     const double k = f.V / I0, kref = cp_bed_k(&A22, GRANULA_DRAG_DIFELICE_THESIS);
     snprintf(o, sizeof o, "%.4f m/s", k);
     snprintf(rf, sizeof rf, "%.4f (Eq. 6.11)", kref);
     snprintf(note, sizeof note, "22^3 spheres, lattice incommensurate with the cells; cell porosity %.3f..%.3f; fluid step "
-             "5e-4 s (this steady state depends on the step: 0.497 at 5e-3 s); %s",
+             "5e-3 s: with non-uniform porosity the fluid solver's steady state depends on its step (0.497, 0.580, "
+             "0.735 m/s at 5e-3, 1e-3, 5e-4 s without smoothing; a grid issue, see docs/theory-coupling.md); %s",
              f.nmin, f.nmax, sm ? "smoothing length one cell" : "no smoothing: the flow channels through the looser columns");
     vr_row(&r, EA, sm ? "thesis count 10648, smoothed, DF thesis" : "thesis count 10648, DF thesis", o, "0.48", rf,
            vr_relerr(e, sizeof e, k, kref), vr_now() - t0, VR_INFO, note);
@@ -139,11 +132,12 @@ int main(void) {
       if (m == 2 && sm) continue;
       double t0 = vr_now();
       cp_flow f;
-      flow_dt(&Bp, m, GRANULA_POROSITY_OVERLAP, sm ? 0.005 : 0.0, I0, 5e-4, &f);
+      flow(&Bp, m, GRANULA_POROSITY_OVERLAP, sm ? 0.005 : 0.0, I0, &f);
       const double k = f.V / I0;
       snprintf(o, sizeof o, "%.4f m/s", k);
       snprintf(rf, sizeof rf, "%.4f (uniform n)", cp_bed_k(&Bp, MODELS[m]));
-      snprintf(note, sizeof note, "Poisson bed (random positions, overlap porosity%s), cell porosity %.3f..%.3f, fluid step 5e-4 s",
+      snprintf(note, sizeof note, "Poisson bed (random positions, overlap porosity%s), cell porosity %.3f..%.3f, fluid step 5e-3 s (with "
+               "non-uniform porosity the value depends on the fluid step: a grid issue, see the sample A row)",
                sm ? ", smoothing one cell" : "", f.nmin, f.nmax);
       snprintf(th, sizeof th, "%s", m == 0 ? "0.102" : "—");
       vr_row(&r, EB, sm ? "random bed, smoothed" : (m == 0 ? "random bed, DF thesis" : "random bed, Ergun / Wen-Yu"), o, th, rf,

@@ -126,23 +126,32 @@ int main(int argc, char **argv) {
            last ? last->t : 0, L1.zcm, s.zcm0, cb);
   vr_row(&r, EXP, "dissipated fraction of E_0", o, "~0.80", "—", vr_relerr(e, sizeof e, diss, 0.80), 0,
          fabs(diss - 0.80) <= 0.05 ? VR_PASS : VR_FAIL, note);
-  snprintf(o, sizeof o, "%.4f", ekmax);
-  vr_row(&r, EXP, "peak kinetic energy / E_0", o, "~0.01", "—", vr_relerr(e, sizeof e, ekmax, 0.01), 0, VR_INFO,
-         "the largest 2.5 ms sample of (translational + rotational) kinetic energy over E_0");
+  snprintf(o, sizeof o, "%.4f (%.4f at H = 1 m)", ekmax, ekmax * H);
+  vr_row(&r, EXP, "peak kinetic energy / E_0", o, "~0.01", "—", vr_relerr(e, sizeof e, ekmax * H, 0.01), 0, VR_INFO,
+         "the largest 2.5 ms sample of (translational + rotational) kinetic energy over E_0; the grains' kinetic "
+         "energy (~v_h^2) does not depend on H while E_0 does (~H), so the ratio is also given scaled to the thesis's "
+         "1 m prism (times H / 1 m); the error column compares that");
   /* 5. segregation */
+  double corr = 0;
+  CP_DIE(s.ctx, cp_sed_rank_corr(&s, &corr));
+  snprintf(o, sizeof o, "%.3f", corr);
+  snprintf(rf, sizeof rf, "< %.3f (3 sigma)", -3 / sqrt((double)s.n));
+  snprintf(note, sizeof note,
+           "correlation between a grain's diameter and the change of its height rank from the start (negative: coarse "
+           "grains end lower than they started); without segregation it is 0 +- 1/sqrt(N) = %.3f; tolerance: below "
+           "-3/sqrt(N)", 1 / sqrt((double)s.n));
+  vr_row(&r, EXP, "segregation: coarse grains to the base", o, "coarse to the base, fines on top", rf, "—", 0,
+         corr < -3 / sqrt((double)s.n) ? VR_PASS : VR_FAIL, note);
   snprintf(o, sizeof o, "%.3f / %.3f / %.3f mm", 1e3 * L1.d50[0], 1e3 * L1.d50[1], 1e3 * L1.d50[2]);
   snprintf(rf, sizeof rf, "%.3f mm (all)", 1e3 * L1.d50_all);
   snprintf(note, sizeof note,
-           "median diameter of the base / middle / top thirds (equal counts, thesis Fig. 6-11) of the deposit; initially "
-           "%.3f / %.3f / %.3f mm; pass if base > all > top (coarse grains settle faster, Stokes)",
-           1e3 * L0.d50[0], 1e3 * L0.d50[1], 1e3 * L0.d50[2]);
-  vr_row(&r, EXP, "segregation: D50 base / middle / top", o, "base coarser, top finer", rf, "—", 0,
-         L1.d50[0] > L1.d50_all && L1.d50[2] < L1.d50_all ? VR_PASS : VR_FAIL, note);
-  snprintf(o, sizeof o, "%+.1f%% / %+.1f%%", 100 * (L1.dmean[0] / L1.dmean_all - 1), 100 * (L1.dmean[2] / L1.dmean_all - 1));
-  snprintf(note, sizeof note, "mean diameter of the base and top thirds against the mean of all grains (%.3f mm); "
-           "initially %+.1f%% / %+.1f%%", 1e3 * L1.dmean_all, 100 * (L0.dmean[0] / L0.dmean_all - 1),
+           "median diameter of the base / middle / top thirds (equal counts, thesis Fig. 6-11) of the deposit; the same "
+           "thirds of the initial suspension: %.3f / %.3f / %.3f mm; mean diameter of base / top against all: %+.1f%% / "
+           "%+.1f%% (initially %+.1f%% / %+.1f%%)",
+           1e3 * L0.d50[0], 1e3 * L0.d50[1], 1e3 * L0.d50[2], 100 * (L1.dmean[0] / L1.dmean_all - 1),
+           100 * (L1.dmean[2] / L1.dmean_all - 1), 100 * (L0.dmean[0] / L0.dmean_all - 1),
            100 * (L0.dmean[2] / L0.dmean_all - 1));
-  vr_row(&r, EXP, "segregation: mean D base / top vs all", o, "—", "—", "—", 0, VR_INFO, note);
+  vr_row(&r, EXP, "segregation: D50 base / middle / top", o, "base coarser, top finer", rf, "—", 0, VR_INFO, note);
   FILE *fit = fopen(vr_csv_path(path, sizeof path, "coupler_sedimentation_fit"), "w");
   if (fit) {
     fprintf(fit, "# t_s fitted_excess analytic\n0 %.5f %.5f\n%.5f %.5f %.5f\n", icpt, e0, rows[ix].t, icpt + slope * rows[ix].t, e0);
