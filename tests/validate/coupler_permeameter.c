@@ -173,6 +173,12 @@ int main(void) {
         if (m == 2) {
           snprintf(note, sizeof note, "V = %.4g m/s; against the exact Ergun sum %.4g: %+.2f%% (tolerance 0.5%%)", V, exact,
                    100 * (gi / exact - 1));
+        } else if (smp) { /* the thesis's diameter for sample B is D10 = 2 mm (its Kozeny-Carman 0.097) */
+          const double e10 = cp_ergun(b->n, V, 2e-3, 2e-3, 150, 1.75), t10 = cp_ergun(b->n, V, 2e-3, 2e-3, 128.5, 1.5);
+          snprintf(note, sizeof note,
+                   "V = %.4g m/s; against Trussell-Chang %+.1f%%; with the thesis's D10 = 2 mm (Re %.0f): Ergun %.4g "
+                   "(%+.1f%%), Trussell-Chang %.4g (%+.1f%%)",
+                   V, 100 * (gi / tc - 1), 1000 * 2e-3 * V / 1e-3, e10, 100 * (gi / e10 - 1), t10, 100 * (gi / t10 - 1));
         } else {
           snprintf(note, sizeof note, "V = %.4g m/s; against Trussell-Chang %+.1f%%", V, 100 * (gi / tc - 1));
         }

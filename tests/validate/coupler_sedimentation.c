@@ -21,6 +21,7 @@
 
 int main(int argc, char **argv) {
   const double H = argc > 1 ? atof(argv[1]) : 0.1, t_end = argc > 2 ? atof(argv[2]) : 0.7;
+  setvbuf(stdout, NULL, _IOLBF, 0);
   vr_report r;
   vr_open(&r, "coupler_sedimentation");
   double wall0 = vr_now();
