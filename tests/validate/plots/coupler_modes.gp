@@ -5,6 +5,7 @@ if (!exists("out")) out = "build/validate/out"
 if (!exists("png")) png = "coupler_modes.png"
 set terminal pngcairo size 900,450 font ",10"
 set output png
+set termoption noenhanced
 f = out."/coupler_modes.csv"
 sel(mo, me, v) = ($3 == mo && $4 == me) ? v : NaN
 set multiplot layout 1,2

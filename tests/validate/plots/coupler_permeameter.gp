@@ -4,9 +4,10 @@ if (!exists("out")) out = "build/validate/out"
 if (!exists("png")) png = "coupler_permeameter.png"
 set terminal pngcairo size 800,500 font ",10"
 set output png
+set termoption noenhanced
 set logscale x
 set xlabel "Re = rho_f d V / mu"
-set ylabel "i / i_Ergun (Eq. 6.3)"
+set ylabel "i / Ergun i (Eq. 6.3) at the same V"
 set key outside right
 set grid
 f = out."/coupler_permeameter.csv"

@@ -4,6 +4,7 @@ if (!exists("out")) out = "build/validate/out"
 if (!exists("png")) png = "coupler_sedimentation.png"
 set terminal pngcairo size 800,500 font ",10"
 set output png
+set termoption noenhanced
 set xlabel "t (s)"
 set ylabel "stress / (rho_f g H)"
 set key top right

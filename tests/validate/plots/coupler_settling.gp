@@ -3,6 +3,7 @@ if (!exists("out")) out = "build/validate/out"
 if (!exists("png")) png = "coupler_settling.png"
 set terminal pngcairo size 800,500 font ",10"
 set output png
+set termoption noenhanced
 set xlabel "D_mesh / D"
 set ylabel "terminal slip / 0.2815 m/s (Eq. 6.20)"
 set key bottom right
