@@ -1042,6 +1042,32 @@ GRANULA_API int granula_particles_load(granula_particles *ps, granula_read_fn re
 GRANULA_API int granula_particles_save_file(const granula_particles *ps, const char *path);
 GRANULA_API int granula_particles_load_file(granula_particles *ps, const char *path);
 
+/* Save a coupler together with the particle system and the grid it
+ * borrows, as one checkpoint (kind 3): the coupler's settings (drag model,
+ * C_d law, porosity method, smoothing and clamp, mode, substeps, fluid,
+ * periodic axes), its counters (exchanges, coupled time, the last exchange
+ * interval), in concurrent mode the reaction of the last DEM interval still
+ * to be given to the fluid, the diagnostics of the last exchange and the
+ * cumulative timing, followed by everything granula_particles_save and
+ * granula_grid_save write.  Nothing is changed.  GRANULA_E_IO if the write
+ * callback fails. */
+GRANULA_API int granula_coupler_save(const granula_coupler *c, granula_write_fn write, void *user);
+/* Load a coupler checkpoint into c and the two handles it borrows (e.g. a
+ * fresh coupler created on a fresh particle system and a fresh grid of the
+ * same cells and box as the saved one): the coupler's settings and state,
+ * the whole particle state and the whole grid state are replaced, so that
+ * granula_coupler_step continues bitwise as the saved run would have.  The
+ * stream is parsed and validated completely before any of the three is
+ * changed: on failure (GRANULA_E_FORMAT for a truncated, corrupted,
+ * foreign, other-kind, newer-major or incompatible stream, e.g. of another
+ * grid; GRANULA_E_IO; GRANULA_E_NOMEM) c, its particles and its grid are
+ * all exactly as they were.  This is the way to restart borrowed handles
+ * (granula_particles_load and granula_grid_load refuse them). */
+GRANULA_API int granula_coupler_load(granula_coupler *c, granula_read_fn read, void *user);
+/* Path helpers, as granula_grid_save_file / granula_grid_load_file. */
+GRANULA_API int granula_coupler_save_file(const granula_coupler *c, const char *path);
+GRANULA_API int granula_coupler_load_file(granula_coupler *c, const char *path);
+
 /* ---- checkpoint: end ---- */
 
 #ifdef __cplusplus

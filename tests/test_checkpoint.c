@@ -946,7 +946,7 @@ START_TEST(particles_refuses_bad_streams) {
 }
 END_TEST
 
-/* Every input of the committed fuzz corpus (tests/fuzz/corpus, found by
+/* Every grid or particle input of the committed fuzz corpus (tests/fuzz/corpus, found by
  * make fuzz) through the grid or particle loader, as the harness feeds it: only
  * GRANULA_OK, GRANULA_E_FORMAT or GRANULA_E_NOMEM, and the seed checkpoints
  * load.  Run from the repository root (make check does). */
@@ -970,6 +970,10 @@ START_TEST(fuzz_corpus_replay) {
     size_t got;
     while ((got = fread(buf, 1, sizeof buf, fp)) > 0) mem_write(&m, buf, got);
     fclose(fp);
+    if (m.len >= 1 && (m.data[0] & 4)) { /* a coupler input: replayed by the coupler_checkpoint suite */
+      free(m.data);
+      continue;
+    }
     /* the harness's encoding (tests/fuzz/fuzz_load.c): a mode byte; odd
      * modes carry the header and the inflated chunks, deflated here */
     unsigned char *stream = NULL;

@@ -156,4 +156,30 @@ int granula__file_close(granula__file *f, const char *fn, int status);
 int granula__file_write(void *user, const void *data, size_t n);
 size_t granula__file_read(void *user, void *buf, size_t n);
 
+/* ---- the kinds' chunk writers and loaders, in pieces ----
+ * The particle and grid checkpoints are also parts of the coupler's
+ * (src/coupler/checkpoint.c), which writes their chunks into its own stream
+ * and feeds its reader's chunks to their loaders.  A loader parses into
+ * new memory (loader_chunk for each chunk: *handled = 0 if the tag is not
+ * its kind's; loader_finish after the END chunk, which checks completeness
+ * and allocates what the commit needs); loader_commit then replaces the
+ * target's state and cannot fail; loader_free releases what is left (the
+ * replaced state after a commit, the parsed one otherwise). */
+typedef struct granula__ps_loader granula__ps_loader;
+typedef struct granula__grid_loader granula__grid_loader;
+
+int granula__ps_ckpt_write(const granula_particles *ps, granula__wstream *w);
+int granula__ps_loader_new(granula_particles *ps, granula__ps_loader **out);
+int granula__ps_loader_chunk(granula__ps_loader *P, granula__rstream *r, uint32_t tag, uint64_t len, int *handled);
+int granula__ps_loader_finish(granula__ps_loader *P, granula__rstream *r);
+void granula__ps_loader_commit(granula__ps_loader *P);
+void granula__ps_loader_free(granula__ps_loader *P);
+
+int granula__grid_ckpt_write(const granula_grid *g, granula__wstream *w);
+int granula__grid_loader_new(granula_grid *g, granula__grid_loader **out);
+int granula__grid_loader_chunk(granula__grid_loader *G, granula__rstream *r, uint32_t tag, uint64_t len, int *handled);
+int granula__grid_loader_finish(granula__grid_loader *G, granula__rstream *r);
+void granula__grid_loader_commit(granula__grid_loader *G);
+void granula__grid_loader_free(granula__grid_loader *G);
+
 #endif

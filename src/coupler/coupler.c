@@ -41,43 +41,7 @@ struct fluid_job {
   int status;
 };
 
-struct granula_coupler {
-  granula_ctx *ctx;
-  granula_particles *ps;
-  granula_grid *g;
-  int drag, cd, method, mode, substeps;
-  double smoothing, min_porosity, rho_f, mu;
-  granula__cgrid cg;
-  int64_t ncells;
-  double vcell, box[3];
-
-  /* particles (capacity cap) */
-  int64_t np, np0;
-  size_t cap;
-  int64_t *ids, *ids0;
-  double *pos, *pos0, *vel, *rad, *mass, *matd, *vol, *alpha;
-  double *up, *cp, *cp0, *up0, *fext, *nloc, *gpl;
-
-  /* grid fields */
-  double *gu, *gp, *ggrad, *solid, *gn, *src, *beta, *fsrc, *fbeta;
-  granula__weights w[2];
-  int cur;
-
-  /* material cache */
-  double *mat_cg;
-  int nmat_cap;
-
-  int ready;      /* weights and forces of the current state computed */
-  int pending;    /* concurrent: fsrc/fbeta hold the reaction still to be given to the fluid */
-  double dt_f;    /* last exchange interval */
-  int64_t exchanges;
-  double time;
-
-  /* diagnostics of the last gather */
-  double d_min_tau, d_st[2], d_re[2], d_vratio, d_por[2], d_solid[2], d_courant;
-  double t_dem, t_fluid, t_couple; /* cumulative wall seconds */
-  double last_imp[3];              /* momentum the last reaction gives the fluid (-sum of drag impulses) */
-};
+/* struct granula_coupler: coupler_internal.h (shared with checkpoint.c) */
 
 static double wall(void) {
   struct timespec t;

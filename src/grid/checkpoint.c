@@ -248,34 +248,31 @@ static int read_fld(granula__rstream *r, const granula_grid *g, gload *L, uint64
   return GRANULA_OK;
 }
 
-static int grid_read(granula__rstream *r, const granula_grid *g, gload *L) {
-  for (;;) {
-    uint32_t tag;
-    uint64_t len;
-    if (granula__r_next(r, &tag, &len)) return r->status;
-    if (tag == 0) break;
-    if (!L->have_geo && tag != TAG_GEO) return granula__r_fail(r, "the first chunk must be GGEO");
-    switch (tag) {
-    case TAG_GEO:
-      if (L->have_geo) return granula__r_fail(r, "appears twice");
-      if (read_geo(r, g, len)) return r->status;
-      L->have_geo = 1;
-      break;
-    case TAG_PAR:
-      if (L->have_par) return granula__r_fail(r, "appears twice");
-      if (read_par(r, L, len)) return r->status;
-      break;
-    case TAG_STA:
-      if (L->have_sta) return granula__r_fail(r, "appears twice");
-      if (read_sta(r, L, len)) return r->status;
-      break;
-    case TAG_FLD:
-      if (read_fld(r, g, L, len)) return r->status;
-      break;
-    default: break; /* unknown chunk of this major version: skipped by r_next/r_end */
-    }
-    if (granula__r_end(r)) return r->status;
+/* One chunk; *handled = 0 for a tag that is not a grid chunk (the caller
+ * skips it).  GGEO must come before the other grid chunks. */
+static int grid_chunk(granula__rstream *r, const granula_grid *g, gload *L, uint32_t tag, uint64_t len, int *handled) {
+  *handled = tag == TAG_GEO || tag == TAG_PAR || tag == TAG_STA || tag == TAG_FLD;
+  if (!*handled) return GRANULA_OK;
+  if (!L->have_geo && tag != TAG_GEO) return granula__r_fail(r, "the first grid chunk must be GGEO");
+  switch (tag) {
+  case TAG_GEO:
+    if (L->have_geo) return granula__r_fail(r, "appears twice");
+    if (read_geo(r, g, len)) return r->status;
+    L->have_geo = 1;
+    break;
+  case TAG_PAR:
+    if (L->have_par) return granula__r_fail(r, "appears twice");
+    return read_par(r, L, len);
+  case TAG_STA:
+    if (L->have_sta) return granula__r_fail(r, "appears twice");
+    return read_sta(r, L, len);
+  default: return read_fld(r, g, L, len);
   }
+  return GRANULA_OK;
+}
+
+/* After the END chunk: everything present, work fields allocated. */
+static int grid_finish(granula__rstream *r, const granula_grid *g, gload *L) {
   if (!L->have_geo || !L->have_par || !L->have_sta)
     return granula__r_fail(r, "the checkpoint lacks its %s chunk", !L->have_geo ? "GGEO" : !L->have_par ? "GPAR" : "GSTA");
   int nf = L->turb == GRANULA_TURB_K_EPSILON ? F_EPS : F_BETA;
@@ -288,6 +285,20 @@ static int grid_read(granula__rstream *r, const granula_grid *g, gload *L) {
         return r->status;
       }
   return GRANULA_OK;
+}
+
+static int grid_read(granula__rstream *r, const granula_grid *g, gload *L) {
+  for (;;) {
+    uint32_t tag;
+    uint64_t len;
+    int handled;
+    if (granula__r_next(r, &tag, &len)) return r->status;
+    if (tag == 0) break;
+    if (!L->have_geo && tag != TAG_GEO) return granula__r_fail(r, "the first chunk must be GGEO");
+    /* unknown chunk of this major version: skipped by r_end */
+    if (grid_chunk(r, g, L, tag, len, &handled) || granula__r_end(r)) return r->status;
+  }
+  return grid_finish(r, g, L);
 }
 
 /* Replace g's state by L's (cannot fail).  The replaced arrays go to L and
@@ -367,4 +378,35 @@ int granula_grid_load_file(granula_grid *g, const char *path) {
   if (st) return st;
   st = granula_grid_load(g, granula__file_read, &f);
   return granula__file_close(&f, "granula_grid_load_file", st);
+}
+
+/* ---- the loader in pieces (src/core/stream.h), for the coupler checkpoint ---- */
+
+struct granula__grid_loader {
+  granula_grid *g;
+  gload L;
+};
+
+int granula__grid_ckpt_write(const granula_grid *g, granula__wstream *w) { return grid_write(g, w); }
+
+int granula__grid_loader_new(granula_grid *g, granula__grid_loader **out) {
+  *out = granula__calloc(g->ctx, 1, sizeof **out);
+  if (!*out) return granula__error(g->ctx, GRANULA_E_NOMEM, "granula_grid_load: out of memory (loader)");
+  (*out)->g = g;
+  return GRANULA_OK;
+}
+
+int granula__grid_loader_chunk(granula__grid_loader *G, granula__rstream *r, uint32_t tag, uint64_t len, int *handled) {
+  return grid_chunk(r, G->g, &G->L, tag, len, handled);
+}
+
+int granula__grid_loader_finish(granula__grid_loader *G, granula__rstream *r) { return grid_finish(r, G->g, &G->L); }
+
+void granula__grid_loader_commit(granula__grid_loader *G) { grid_commit(G->g, &G->L); }
+
+void granula__grid_loader_free(granula__grid_loader *G) {
+  if (!G) return;
+  granula_ctx *ctx = G->g->ctx;
+  gload_free(ctx, &G->L);
+  granula__free(ctx, G);
 }

@@ -518,7 +518,7 @@ static int ps_finish(granula__rstream *r, granula_particles *t, pload *L) {
   }
   t->forces_valid = L->forces_valid;
   t->contacts_valid = 0;
-  if (L->have_r && t->list_valid && t->forces_valid) {
+  if (L->have_r && t->list_valid) { /* as saved, also when the forces are to be recomputed (forces_valid 0) */
     if (L->rnp != t->npairs || L->rnw != t->nwpairs)
       return granula__r_fail(r, "%lld reactions for %lld listed pairs, %lld for %lld wall pairs", (long long)L->rnp,
                              (long long)t->npairs, (long long)L->rnw, (long long)t->nwpairs);
@@ -529,36 +529,79 @@ static int ps_finish(granula__rstream *r, granula_particles *t, pload *L) {
   return GRANULA_OK;
 }
 
-static int ps_read(granula__rstream *r, granula_particles *t, pload *L) {
-  static const uint32_t order[6] = {TAG_CFG, TAG_MAT, TAG_WAL, TAG_STA, TAG_PAR, TAG_HIS};
-  int next = 0;
-  for (;;) {
-    uint32_t tag;
-    uint64_t len;
-    if (granula__r_next(r, &tag, &len)) return r->status;
-    if (tag == 0) break;
-    int known = -1;
-    for (int i = 0; i < 6; i++)
-      if (tag == order[i]) known = i;
-    if (tag == TAG_RCT) {
-      if (next != 6 || L->rr) return granula__r_fail(r, "out of order or repeated");
-      if (read_rct(r, t, L, len)) return r->status;
-    } else if (known >= 0) {
-      if (known != next) return granula__r_fail(r, "out of order or repeated");
-      next++;
-      int st = known == 0   ? read_cfg(r, t, len)
-               : known == 1 ? read_mat(r, t, len)
-               : known == 2 ? read_wal(r, t, len)
-               : known == 3 ? read_sta(r, t, L, len)
-               : known == 4 ? read_par(r, t, L, len)
-                            : read_his(r, t, len);
-      if (st) return st;
-    }
-    if (granula__r_end(r)) return r->status;
+/* ---- the loader, in pieces (src/core/stream.h): the coupler checkpoint
+ * feeds it the particle chunks of its own stream ---- */
+
+struct granula__ps_loader {
+  granula_particles *ps; /* target */
+  granula_particles *t;  /* new state, parsed */
+  pload L;
+  int next; /* chunks of `order` seen */
+};
+
+static const uint32_t order[6] = {TAG_CFG, TAG_MAT, TAG_WAL, TAG_STA, TAG_PAR, TAG_HIS};
+
+int granula__ps_loader_new(granula_particles *ps, granula__ps_loader **out) {
+  *out = NULL;
+  granula__ps_loader *P = granula__calloc(ps->ctx, 1, sizeof *P);
+  if (!P) return granula__error(ps->ctx, GRANULA_E_NOMEM, "granula_particles_load: out of memory (loader)");
+  int st = granula_particles_create(ps->ctx, &P->t);
+  if (st) {
+    granula__free(ps->ctx, P);
+    return st;
   }
-  if (next != 6) return granula__r_fail(r, "the checkpoint lacks chunk %d of 6", next + 1);
-  return ps_finish(r, t, L);
+  P->ps = ps;
+  *out = P;
+  return GRANULA_OK;
 }
+
+int granula__ps_loader_chunk(granula__ps_loader *P, granula__rstream *r, uint32_t tag, uint64_t len, int *handled) {
+  granula_particles *t = P->t;
+  pload *L = &P->L;
+  int known = -1;
+  for (int i = 0; i < 6; i++)
+    if (tag == order[i]) known = i;
+  *handled = known >= 0 || tag == TAG_RCT;
+  if (tag == TAG_RCT) {
+    if (P->next != 6 || L->rr) return granula__r_fail(r, "out of order or repeated");
+    return read_rct(r, t, L, len);
+  }
+  if (known < 0) return GRANULA_OK;
+  if (known != P->next) return granula__r_fail(r, "out of order or repeated");
+  P->next++;
+  return known == 0   ? read_cfg(r, t, len)
+         : known == 1 ? read_mat(r, t, len)
+         : known == 2 ? read_wal(r, t, len)
+         : known == 3 ? read_sta(r, t, L, len)
+         : known == 4 ? read_par(r, t, L, len)
+                      : read_his(r, t, len);
+}
+
+int granula__ps_loader_finish(granula__ps_loader *P, granula__rstream *r) {
+  if (P->next != 6) return granula__r_fail(r, "the checkpoint lacks particle chunk %d of 6", P->next + 1);
+  return ps_finish(r, P->t, &P->L);
+}
+
+void granula__ps_loader_commit(granula__ps_loader *P) {
+  /* swap the whole state; the handle's identity (users) stays */
+  granula_particles *ps = P->ps, *t = P->t;
+  struct granula_particles tmp = *ps;
+  *ps = *t;
+  *t = tmp;
+  ps->users = t->users;
+  t->users = 0;
+}
+
+void granula__ps_loader_free(granula__ps_loader *P) {
+  if (!P) return;
+  granula_ctx *ctx = P->ps->ctx;
+  granula__free(ctx, P->L.rr);
+  granula__free(ctx, P->L.rw);
+  granula_particles_destroy(P->t);
+  granula__free(ctx, P);
+}
+
+int granula__ps_ckpt_write(const granula_particles *ps, granula__wstream *w) { return ps_write(ps, w); }
 
 int granula_particles_load(granula_particles *ps, granula_read_fn read, void *user) {
   if (!ps) return GRANULA_E_INVALID;
@@ -567,29 +610,26 @@ int granula_particles_load(granula_particles *ps, granula_read_fn read, void *us
   if (ps->users > 0) return granula__error(ps->ctx, GRANULA_E_STATE, "%s: a coupler uses this particle system", fn);
   granula__rstream *r = granula__malloc(ps->ctx, sizeof *r);
   if (!r) return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory (stream buffers)", fn);
-  granula_particles *t = NULL;
-  int st = granula_particles_create(ps->ctx, &t);
+  granula__ps_loader *P = NULL;
+  int st = granula__ps_loader_new(ps, &P);
   if (st) {
     granula__free(ps->ctx, r);
     return st;
   }
-  pload L;
-  memset(&L, 0, sizeof L);
   st = granula__rstream_open(r, ps->ctx, fn, GRANULA__CKPT_PARTICLES, read, user);
-  if (!st) st = ps_read(r, t, &L);
-  granula__free(ps->ctx, L.rr);
-  granula__free(ps->ctx, L.rw);
+  while (!st) {
+    uint32_t tag;
+    uint64_t len;
+    int handled;
+    if ((st = granula__r_next(r, &tag, &len)) || tag == 0) break;
+    /* unknown chunks of this major version are skipped by r_end */
+    if ((st = granula__ps_loader_chunk(P, r, tag, len, &handled)) || (st = granula__r_end(r))) break;
+  }
+  if (!st) st = granula__ps_loader_finish(P, r);
   granula__rstream_close(r);
   granula__free(ps->ctx, r);
-  if (!st) {
-    /* swap the whole state; the handle's identity (users) stays */
-    struct granula_particles tmp = *ps;
-    *ps = *t;
-    *t = tmp;
-    ps->users = t->users;
-    t->users = 0;
-  }
-  granula_particles_destroy(t);
+  if (!st) granula__ps_loader_commit(P);
+  granula__ps_loader_free(P);
   return st;
 }
 

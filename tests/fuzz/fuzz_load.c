@@ -8,16 +8,21 @@
  * (GRANULA_FUZZ_NO_CRC, mk/fuzz.mk) for the same reason; CRC refusal is
  * tested by the checkpoint suite.
  *
- * Bit 1 of the mode byte selects the loader: 0 the grid, 1 the particles.
+ * Bits 1 and 2 of the mode byte select the loader: bit 2 set, the coupler
+ * (kind 3); otherwise bit 1: 0 the grid, 1 the particles.
  *
- * The stream is fed to granula_grid_load (a small 4 x 3 x 2 grid) or to
- * granula_particles_load (a fresh particle system) through a
- * read callback that returns short, irregular pieces.  The only statuses
+ * The stream is fed to granula_grid_load (a small 4 x 3 x 2 grid), to
+ * granula_particles_load (a fresh particle system) or to
+ * granula_coupler_load (a fresh coupler on a fresh particle system and a
+ * 4 x 3 x 2 grid) through a read callback that returns short, irregular
+ * pieces.  The only statuses
  * allowed are GRANULA_OK, GRANULA_E_FORMAT and GRANULA_E_NOMEM (the context's
  * allocator refuses blocks above 64 MiB, so a forged length cannot exhaust
  * memory); anything else, a crash or a sanitizer report is a bug.  A load
- * that succeeds is followed by one step (any status) to exercise the loaded
- * state, and by a save whose output must load again.
+ * that succeeds is followed by a save whose output must load again and save
+ * to the same bytes, and by one step (any status; a loaded coupler is first
+ * set to one DEM step per exchange, so that a forged substep count cannot
+ * stall the run) to exercise the loaded state.
  *
  * Built with -DGRANULA_FUZZ_SEEDS instead, this file is a program that
  * writes seed inputs (valid checkpoints of the fuzzed grid) to a directory. */
@@ -129,9 +134,39 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   if (granula_ctx_create(cap_alloc, NULL, &c) != GRANULA_OK) abort();
   size_t sn = 0;
   uint8_t *stream = fuzz_decode(data, size, &sn);
-  int particles = size > 0 && (data[0] & 2);
+  int particles = size > 0 && (data[0] & 2), coupler = size > 0 && (data[0] & 4);
   src s = {stream, sn, 0};
-  if (particles) {
+  if (coupler) {
+    granula_particles *ps = NULL;
+    granula_coupler *cp = NULL;
+    granula_grid *g = fuzz_grid(c);
+    if (!g || granula_particles_create(c, &ps) != GRANULA_OK || granula_coupler_create(c, ps, g, &cp) != GRANULA_OK) abort();
+    int st = stream ? granula_coupler_load(cp, rd, &s) : GRANULA_E_FORMAT;
+    check_status(c, st);
+    if (st == GRANULA_OK) {
+      sink k = {0};
+      if (granula_coupler_save(cp, wr, &k) != GRANULA_OK) abort();
+      granula_particles *ps2 = NULL;
+      granula_coupler *cp2 = NULL;
+      granula_grid *g2 = fuzz_grid(c);
+      src s2 = {k.d, k.n, 0};
+      if (!g2 || granula_particles_create(c, &ps2) != GRANULA_OK || granula_coupler_create(c, ps2, g2, &cp2) != GRANULA_OK ||
+          granula_coupler_load(cp2, rd, &s2) != GRANULA_OK)
+        abort();
+      sink k2 = {0};
+      if (granula_coupler_save(cp2, wr, &k2) != GRANULA_OK || k2.n != k.n || memcmp(k.d, k2.d, k.n) != 0) abort();
+      free(k.d);
+      free(k2.d);
+      granula_coupler_destroy(cp2);
+      granula_grid_destroy(g2);
+      granula_particles_destroy(ps2);
+      if (granula_coupler_set_substeps(cp, 1) != GRANULA_OK) abort();
+      (void)granula_coupler_step(cp, 1); /* any status */
+    }
+    granula_coupler_destroy(cp);
+    granula_grid_destroy(g);
+    granula_particles_destroy(ps);
+  } else if (particles) {
     granula_particles *ps = NULL;
     if (granula_particles_create(c, &ps) != GRANULA_OK) abort();
     int st = stream ? granula_particles_load(ps, rd, &s) : GRANULA_E_FORMAT;
@@ -259,6 +294,64 @@ static int particle_seeds(granula_ctx *c, const char *dir) {
   return st;
 }
 
+/* coupled settling in the fuzzed grid: a fresh coupler, then sequential and
+ * concurrent runs (the latter with a pending lagged reaction, chunk CLAG) */
+static int coupler_seeds(granula_ctx *c, const char *dir) {
+  int st = GRANULA_OK;
+  for (int mode = GRANULA_COUPLE_SEQUENTIAL; mode <= GRANULA_COUPLE_CONCURRENT && !st; mode++) {
+    granula_particles *ps = NULL;
+    granula_coupler *cp = NULL;
+    granula_grid *g = fuzz_grid(c);
+    int m, w;
+    if (!g || granula_particles_create(c, &ps) || granula_coupler_create(c, ps, g, &cp)) return GRANULA_E_NOMEM;
+    granula_particles_add_material(ps, &m);
+    granula_particles_set_material(ps, m, GRANULA_MAT_DENSITY, 2650);
+    granula_particles_set_material(ps, m, GRANULA_MAT_KN, 1e4);
+    granula_particles_set_material(ps, m, GRANULA_MAT_FRICTION, 0.4);
+    double lo[3] = {0, 0, 0}, hi[3] = {0.4, 0.3, 0.2}, gz[3] = {0, 0, -9.81}, nz[3] = {0, 0, 1};
+    int per[3] = {1, 0, 0};
+    granula_particles_set_box(ps, lo, hi, per);
+    granula_particles_set_gravity(ps, gz);
+    granula_particles_add_wall(ps, lo, nz, m, &w);
+    double pos[3 * 8], rad[8];
+    int mat[8];
+    for (int i = 0; i < 8; i++) {
+      pos[3 * i] = 0.05 + 0.1 * (i % 4);
+      pos[3 * i + 1] = 0.1 + 0.1 * (i / 4);
+      pos[3 * i + 2] = 0.021 + 0.01 * (i % 3);
+      rad[i] = 0.02;
+      mat[i] = m;
+    }
+    granula_particles_add(ps, 8, pos, NULL, rad, mat, NULL);
+    double dtc;
+    granula_particles_critical_timestep(ps, &dtc);
+    granula_particles_set_timestep(ps, 0.2 * dtc);
+    granula_grid_set_gravity(g, gz);
+    granula_grid_set_bc(g, 0, GRANULA_BC_PERIODIC, NULL);
+    granula_grid_set_bc(g, 1, GRANULA_BC_PERIODIC, NULL);
+    granula_grid_set_bc(g, 5, GRANULA_BC_PRESSURE, NULL);
+    granula_coupler_set_periodic(cp, per);
+    granula_coupler_set_substeps(cp, 5);
+    granula_coupler_set_mode(cp, mode);
+    char name[64];
+    sink k = {0};
+    if (mode == GRANULA_COUPLE_SEQUENTIAL) {
+      st = granula_coupler_save(cp, wr, &k);
+      if (!st) st = write_seeds(k, dir, "seed-coupler-new", 4);
+      k.d = NULL;
+      k.n = k.cap = 0;
+    }
+    if (!st) st = granula_coupler_step(cp, 4);
+    if (!st) st = granula_coupler_save(cp, wr, &k);
+    snprintf(name, sizeof name, "seed-coupler-%s", mode == GRANULA_COUPLE_SEQUENTIAL ? "sequential" : "concurrent");
+    if (!st) st = write_seeds(k, dir, name, 4);
+    granula_coupler_destroy(cp);
+    granula_grid_destroy(g);
+    granula_particles_destroy(ps);
+  }
+  return st;
+}
+
 int main(int argc, char **argv) {
   if (argc != 2) {
     fprintf(stderr, "usage: %s DIR\n", argv[0]);
@@ -280,6 +373,7 @@ int main(int argc, char **argv) {
   if (!st) st = granula_grid_step(g, 3);
   if (!st) st = save_to(g, argv[1], "seed-k-epsilon");
   if (!st) st = particle_seeds(c, argv[1]);
+  if (!st) st = coupler_seeds(c, argv[1]);
   if (st) {
     char msg[512];
     granula_ctx_last_error(c, msg, sizeof msg);
