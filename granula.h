@@ -955,9 +955,13 @@ GRANULA_API int granula_vtk_save_contacts(granula_vtk *vtk, const granula_partic
 
 /* The fluid grid as ImageData (.vti): WholeExtent 0..n per axis, Origin =
  * lo, Spacing = the cell sizes (granula_grid_get_geometry); cell data, x
- * fastest: "velocity" (3), "pressure", "porosity", and with the k-epsilon
- * model "k", "epsilon", "nu_t" (Float64).  Excess pore pressure is not
- * written (the grid does not expose its hydrostatic reference). */
+ * fastest: "velocity" (3), "pressure", "excess_pore_pressure", "porosity",
+ * and with the k-epsilon model "k", "epsilon", "nu_t" (Float64).  The excess
+ * pore pressure is p - p_ref - rho g . (x - x_ref) at the cell centres x,
+ * with the grid's density and gravity; the reference is the fixed-pressure
+ * face (GRANULA_BC_PRESSURE or _OUTFLOW) highest against gravity (x_ref its
+ * centre, p_ref its value), or without one the centre of the box and the
+ * mean cell pressure (docs/paraview.md). */
 GRANULA_API int granula_vtk_write_grid(granula_vtk *vtk, const granula_grid *g, granula_write_fn write, void *user);
 GRANULA_API int granula_vtk_save_grid(granula_vtk *vtk, const granula_grid *g, const char *path);
 

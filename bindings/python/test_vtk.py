@@ -154,7 +154,70 @@ def check_grid(ctx, vtk, d):
             expect(cd.GetArray("k") is None, "laminar grid has no k array")
         same(arr(out.GetFieldData(), "TimeValue"), [g.measure("time")], "grid TimeValue")
     g.close()
+    check_excess(ctx, vtk, d)
     return True
+
+
+def excess_read_back(g, vtk, path):
+    """Write g, read the .vti back with VTK; the excess pore pressure array, and
+    the cell centres' z."""
+    vtk.save_grid(g, path)
+    out = read(vtkXMLImageDataReader, path)
+    cd = out.GetCellData()
+    same(arr(cd, "pressure"), g.get("pressure"), "grid pressure next to the excess")
+    n, lo, hi, h = g.geometry()
+    k = np.arange(n[0] * n[1] * n[2]) // (n[0] * n[1])
+    return arr(cd, "excess_pore_pressure"), lo[2] + (k + 0.5) * h[2]
+
+
+def check_excess(ctx, vtk, d):
+    """excess_pore_pressure = p - p_ref - rho g.(x - x_ref) (docs/paraview.md):
+    ~0 in a column at rest (hydrostatic, open top at p0 = 250 Pa, porosity
+    0.35-1); in steady Darcy seepage through a permeameter (pressure inlet on
+    top at p0, outflow at the bottom at p0 + rho g H + dP) the flow is uniform,
+    so p is linear between the two face values and the excess is exactly
+    dP (z_top - z) / H."""
+    rho, grav, H, p0 = 1000.0, 9.81, 0.4, 250.0
+    rng = np.random.default_rng(7)
+    # (1) hydrostatic column, open top
+    g = granula.Grid(ctx, (3, 2, 8), (0.0, 0.0, 0.0), (0.3, 0.2, H))
+    g.set_fluid(rho, 1e-3)
+    g.set_gravity((0.0, 0.0, -grav))
+    g.set_bc(5, granula.BC_PRESSURE, (p0, 0.0, 0.0))
+    g.set("porosity", 0.35 + 0.65 * rng.random(g.ncells))
+    g.set_timestep(1e-3)
+    g.step(3)
+    pe, z = excess_read_back(g, vtk, os.path.join(d, "hydrostatic.vti"))
+    scale = rho * grav * H
+    # the solver keeps this column hydrostatic to ~1e-10 rho g H (docs/theory-fluid.md): 1e-8 leaves room
+    expect(pe is not None and np.max(np.abs(pe)) < 1e-8 * scale,
+           "hydrostatic column: max |excess| %.3g Pa (rho g H = %.4g Pa)" % (np.max(np.abs(pe)), scale))
+    hydro = np.max(np.abs(pe))
+    p = g.get("pressure")
+    expect(np.max(np.abs(p - p0 - rho * grav * (H - z))) < 1e-8 * scale, "hydrostatic column: p = p0 + rho g (H - z)")
+    g.close()
+    # (2) permeameter: an excess that grows linearly with depth
+    dP = 2000.0
+    g = granula.Grid(ctx, (2, 2, 10), (0.0, 0.0, 0.0), (0.2, 0.2, H))
+    g.set_fluid(rho, 1e-3)
+    g.set_gravity((0.0, 0.0, -grav))
+    for f in range(4):
+        g.set_bc(f, granula.BC_SLIP)
+    g.set_bc(5, granula.BC_PRESSURE, (p0, 0.0, 0.0))
+    g.set_bc(4, granula.BC_OUTFLOW, (p0 + rho * grav * H + dP, 0.0, 0.0))
+    g.set("porosity", np.full(g.ncells, 0.45))
+    g.set("exchange", np.full(g.ncells, 2.0e6))  # a bed of permeability n^2 / beta
+    g.set_timestep(1e-3)
+    g.step(20)
+    pe, z = excess_read_back(g, vtk, os.path.join(d, "permeameter.vti"))
+    ref = dP * (H - z) / H
+    err = np.max(np.abs(pe - ref)) if pe is not None else np.inf
+    # p is linear to the pressure solver's tolerance (rtol 1e-9 of the flux sizes): 1e-6 dP is generous
+    expect(err < 1e-6 * dP, "permeameter: excess off dP (z_top - z) / H by %.3g Pa" % err)
+    expect(np.max(pe) > 0.9 * dP, "permeameter: the excess near the bottom is ~dP")
+    print("excess pore pressure read back: hydrostatic max |p_e| %.2g Pa of rho g H %.4g Pa; permeameter error %.2g Pa of dP %g Pa"
+          % (hydro, scale, err, dP))
+    g.close()
 
 
 def main():
