@@ -30,7 +30,7 @@ $(FDIR)/granula.o: bindings/fortran/granula.f90 $(FDIR)/granula_c.o
 fortran-module: $(FDIR)/granula.o
 
 FMODS := $(FDIR)/granula_c.o $(FDIR)/granula.o
-FPROGS := $(FDIR)/test_granula $(FDIR)/test_collision $(FDIR)/example_settle
+FPROGS := $(FDIR)/test_granula $(FDIR)/test_collision $(FDIR)/test_coupler $(FDIR)/example_settle
 
 # the C half of the Fortran-vs-C comparison, built like an example
 $(FDIR)/collision_c.o: bindings/fortran/collision_c.c $(B)/stage/.stamp
@@ -39,6 +39,15 @@ $(FDIR)/collision_c.o: bindings/fortran/collision_c.c $(B)/stage/.stamp
 
 $(FDIR)/test_collision: bindings/fortran/test_collision.f90 $(FMODS) $(FDIR)/collision_c.o $(B)/stage/.stamp
 	$(GFORTRAN) $(FFLAGS_GR) -I$(FDIR) $< $(FMODS) $(FDIR)/collision_c.o -o $@ \
+	  $$($(FSTAGE) --libs granula) -Wl,-rpath,$(CURDIR)/$(B)/stage/lib
+
+# the coupled settling sphere (and its checkpointed restart) against C, the same way
+$(FDIR)/coupler_c.o: bindings/fortran/coupler_c.c $(B)/stage/.stamp
+	@mkdir -p $(FDIR)
+	$(CC) -std=c11 -O2 -Wall -Wextra -pedantic $$($(FSTAGE) --cflags granula) -c $< -o $@
+
+$(FDIR)/test_coupler: bindings/fortran/test_coupler.f90 $(FMODS) $(FDIR)/coupler_c.o $(B)/stage/.stamp
+	$(GFORTRAN) $(FFLAGS_GR) -I$(FDIR) $< $(FMODS) $(FDIR)/coupler_c.o -o $@ \
 	  $$($(FSTAGE) --libs granula) -Wl,-rpath,$(CURDIR)/$(B)/stage/lib
 
 $(FDIR)/%: bindings/fortran/%.f90 $(FMODS) $(B)/stage/.stamp

@@ -6,6 +6,8 @@
 !                                  ctx%last_error(), ctx%check(status, what)
 !   type(granula_particle_system)  ps%create(ctx), ps%destroy(), ps%set_timestep(dt), ...
 !   type(granula_fluid_grid)       g%create(ctx, n, lo, hi), g%get(field, out), ...
+!   type(granula_fluid_coupler)    c%create(ctx, ps, g), c%step(n), c%diagnostics(q, out),
+!                                  c%save(path), c%load(path) (coupled checkpoint), ...
 !   type(granula_vtk_writer)       w%create(ctx), w%save_particles(ps, path), ...
 !   type(granula_collection)       pvd%create(ctx), pvd%add(time, file), pvd%save(path)
 !
@@ -37,6 +39,7 @@ module granula
     procedure :: destroy => ps_destroy
     procedure :: set_timestep => ps_set_timestep
     procedure :: set_gravity => ps_set_gravity
+    procedure :: set_box => ps_set_box
     procedure :: set_contact_law => ps_set_contact_law
     procedure :: add_material => ps_add_material
     procedure :: set_material => ps_set_material
@@ -50,6 +53,8 @@ module granula
     procedure :: get_ids => ps_get_ids
     procedure :: measure => ps_measure
     procedure :: critical_timestep => ps_critical_timestep
+    procedure :: save => ps_save
+    procedure :: load => ps_load
   end type granula_particle_system
 
   type, public :: granula_fluid_grid
@@ -65,7 +70,30 @@ module granula
     procedure :: get => grid_get
     procedure :: set => grid_set
     procedure :: measure => grid_measure
+    procedure :: save => grid_save
+    procedure :: load => grid_load
   end type granula_fluid_grid
+
+  ! The DEM-CFD coupler (granula_coupler_*): borrows a particle system and a
+  ! grid, which must outlive it (destroy the coupler first).
+  type, public :: granula_fluid_coupler
+    type(c_ptr) :: ptr = c_null_ptr
+  contains
+    procedure :: create => cpl_create
+    procedure :: destroy => cpl_destroy
+    procedure :: set_drag => cpl_set_drag
+    procedure :: set_cd => cpl_set_cd
+    procedure :: set_porosity => cpl_set_porosity
+    procedure :: set_substeps => cpl_set_substeps
+    procedure :: set_mode => cpl_set_mode
+    procedure :: set_fluid => cpl_set_fluid
+    procedure :: set_periodic => cpl_set_periodic
+    procedure :: update => cpl_update
+    procedure :: step => cpl_step
+    procedure :: diagnostics => cpl_diagnostics
+    procedure :: save => cpl_save
+    procedure :: load => cpl_load
+  end type granula_fluid_coupler
 
   ! VTK XML writer (granula_vtk_*) and .pvd collection (granula_pvd_*)
   type, public :: granula_vtk_writer
@@ -219,6 +247,15 @@ contains
     st = granula_particles_set_gravity(self%ptr, g)
   end function ps_set_gravity
 
+  ! The box [lo, hi] with periodic(d) /= 0 for a periodic axis.
+  function ps_set_box(self, lo, hi, periodic) result(st)
+    class(granula_particle_system), intent(inout) :: self
+    real(c_double), intent(in) :: lo(3), hi(3)
+    integer, intent(in) :: periodic(3)
+    integer(c_int) :: st
+    st = granula_particles_set_box(self%ptr, lo, hi, int(periodic, c_int))
+  end function ps_set_box
+
   function ps_set_contact_law(self, law) result(st)
     class(granula_particle_system), intent(inout) :: self
     integer, intent(in) :: law
@@ -332,6 +369,21 @@ contains
     st = granula_particles_critical_timestep(self%ptr, dt)
   end function ps_critical_timestep
 
+  ! Checkpoint to / restart from a file (granula_particles_save_file / _load_file).
+  function ps_save(self, path) result(st)
+    class(granula_particle_system), intent(in) :: self
+    character(len=*), intent(in) :: path
+    integer(c_int) :: st
+    st = granula_particles_save_file(self%ptr, granula_c_string(path))
+  end function ps_save
+
+  function ps_load(self, path) result(st)
+    class(granula_particle_system), intent(inout) :: self
+    character(len=*), intent(in) :: path
+    integer(c_int) :: st
+    st = granula_particles_load_file(self%ptr, granula_c_string(path))
+  end function ps_load
+
   ! ---------------------------------------------------------------- grid
   ! A grid of n(1) x n(2) x n(3) cells covering the box [lo, hi].
   function grid_create(self, ctx, n, lo, hi) result(st)
@@ -411,6 +463,130 @@ contains
     integer(c_int) :: st
     st = granula_grid_measure(self%ptr, int(quantity, c_int), out)
   end function grid_measure
+
+  function grid_save(self, path) result(st)
+    class(granula_fluid_grid), intent(in) :: self
+    character(len=*), intent(in) :: path
+    integer(c_int) :: st
+    st = granula_grid_save_file(self%ptr, granula_c_string(path))
+  end function grid_save
+
+  function grid_load(self, path) result(st)
+    class(granula_fluid_grid), intent(inout) :: self
+    character(len=*), intent(in) :: path
+    integer(c_int) :: st
+    st = granula_grid_load_file(self%ptr, granula_c_string(path))
+  end function grid_load
+
+  ! ---------------------------------------------------------------- coupler
+  function cpl_create(self, ctx, ps, grid) result(st)
+    class(granula_fluid_coupler), intent(inout) :: self
+    type(granula_context), intent(in) :: ctx
+    type(granula_particle_system), intent(in) :: ps
+    type(granula_fluid_grid), intent(in) :: grid
+    integer(c_int) :: st
+    st = granula_coupler_create(ctx%ptr, ps%ptr, grid%ptr, self%ptr)
+  end function cpl_create
+
+  function cpl_destroy(self) result(st)
+    class(granula_fluid_coupler), intent(inout) :: self
+    integer(c_int) :: st
+    st = granula_coupler_destroy(self%ptr)
+    if (st == GRANULA_OK) self%ptr = c_null_ptr
+  end function cpl_destroy
+
+  ! GRANULA_DRAG_*
+  function cpl_set_drag(self, model) result(st)
+    class(granula_fluid_coupler), intent(inout) :: self
+    integer, intent(in) :: model
+    integer(c_int) :: st
+    st = granula_coupler_set_drag(self%ptr, int(model, c_int))
+  end function cpl_set_drag
+
+  ! GRANULA_CD_*
+  function cpl_set_cd(self, law) result(st)
+    class(granula_fluid_coupler), intent(inout) :: self
+    integer, intent(in) :: law
+    integer(c_int) :: st
+    st = granula_coupler_set_cd(self%ptr, int(law, c_int))
+  end function cpl_set_cd
+
+  ! GRANULA_POROSITY_*, smoothing length (m), lower porosity clamp
+  function cpl_set_porosity(self, method, smoothing_length, min_porosity) result(st)
+    class(granula_fluid_coupler), intent(inout) :: self
+    integer, intent(in) :: method
+    real(c_double), intent(in) :: smoothing_length, min_porosity
+    integer(c_int) :: st
+    st = granula_coupler_set_porosity(self%ptr, int(method, c_int), smoothing_length, min_porosity)
+  end function cpl_set_porosity
+
+  function cpl_set_substeps(self, k) result(st)
+    class(granula_fluid_coupler), intent(inout) :: self
+    integer, intent(in) :: k
+    integer(c_int) :: st
+    st = granula_coupler_set_substeps(self%ptr, int(k, c_int))
+  end function cpl_set_substeps
+
+  ! GRANULA_COUPLE_SEQUENTIAL or GRANULA_COUPLE_CONCURRENT
+  function cpl_set_mode(self, mode) result(st)
+    class(granula_fluid_coupler), intent(inout) :: self
+    integer, intent(in) :: mode
+    integer(c_int) :: st
+    st = granula_coupler_set_mode(self%ptr, int(mode, c_int))
+  end function cpl_set_mode
+
+  function cpl_set_fluid(self, density, viscosity) result(st)
+    class(granula_fluid_coupler), intent(inout) :: self
+    real(c_double), intent(in) :: density, viscosity
+    integer(c_int) :: st
+    st = granula_coupler_set_fluid(self%ptr, density, viscosity)
+  end function cpl_set_fluid
+
+  function cpl_set_periodic(self, periodic) result(st)
+    class(granula_fluid_coupler), intent(inout) :: self
+    integer, intent(in) :: periodic(3)
+    integer(c_int) :: st
+    st = granula_coupler_set_periodic(self%ptr, int(periodic, c_int))
+  end function cpl_set_periodic
+
+  function cpl_update(self) result(st)
+    class(granula_fluid_coupler), intent(inout) :: self
+    integer(c_int) :: st
+    st = granula_coupler_update(self%ptr)
+  end function cpl_update
+
+  ! n exchanges: each `substeps` DEM steps and one fluid step
+  function cpl_step(self, n) result(st)
+    class(granula_fluid_coupler), intent(inout) :: self
+    integer, intent(in) :: n
+    integer(c_int) :: st
+    st = granula_coupler_step(self%ptr, int(n, c_int64_t))
+  end function cpl_step
+
+  ! A diagnostic GRANULA_CDIAG_* into out (1 to 3 values)
+  function cpl_diagnostics(self, quantity, out) result(st)
+    class(granula_fluid_coupler), intent(in) :: self
+    integer, intent(in) :: quantity
+    real(c_double), intent(out) :: out(*)
+    integer(c_int) :: st
+    st = granula_coupler_diagnostics(self%ptr, int(quantity, c_int), out)
+  end function cpl_diagnostics
+
+  ! The coupled checkpoint (coupler + its particles + its grid) to a file
+  function cpl_save(self, path) result(st)
+    class(granula_fluid_coupler), intent(in) :: self
+    character(len=*), intent(in) :: path
+    integer(c_int) :: st
+    st = granula_coupler_save_file(self%ptr, granula_c_string(path))
+  end function cpl_save
+
+  ! Restart the coupler and both handles it borrows from a file
+  function cpl_load(self, path) result(st)
+    class(granula_fluid_coupler), intent(inout) :: self
+    character(len=*), intent(in) :: path
+    integer(c_int) :: st
+    st = granula_coupler_load_file(self%ptr, granula_c_string(path))
+  end function cpl_load
 
   ! ---------------------------------------------------------------- output
   function vtk_create(self, ctx) result(st)

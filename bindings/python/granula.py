@@ -320,6 +320,10 @@ _PROTOTYPES = {
     'granula_particles_load': ('int', ('h', 'fn', 'vp', )),
     'granula_particles_save_file': ('int', ('h', 's', )),
     'granula_particles_load_file': ('int', ('h', 's', )),
+    'granula_coupler_save': ('int', ('h', 'fn', 'vp', )),
+    'granula_coupler_load': ('int', ('h', 'fn', 'vp', )),
+    'granula_coupler_save_file': ('int', ('h', 's', )),
+    'granula_coupler_load_file': ('int', ('h', 's', )),
 }
 # ---- generated: end ----
 
