@@ -73,7 +73,7 @@ def block(header_path):
     for name, kind, val in h.defines:
         o.append("%s = %r" % (name[len("GRANULA_"):], val))
     for var, prefix in (("PARTICLE_FIELD", "P_"), ("PARTICLE_MEASURE", "M_"), ("GRID_FIELD", "G_"),
-                        ("GRID_MEASURE", "GM_")):
+                        ("GRID_MEASURE", "GM_"), ("COUPLER_DIAG", "CDIAG_")):
         comps = components(header_path, prefix)
         o.append("%s_COMPONENTS = {%s}" % (var, ", ".join("%s: %d" % (k, v) for k, v in comps.items())))
     o.append("_PROTOTYPES = {")

@@ -193,6 +193,7 @@ PARTICLE_FIELD_COMPONENTS = {P_POSITION: 3, P_VELOCITY: 3, P_OMEGA: 3, P_FORCE: 
 PARTICLE_MEASURE_COMPONENTS = {M_TIME: 1, M_STEP: 1, M_KINETIC_TRANSLATIONAL: 1, M_KINETIC_ROTATIONAL: 1, M_POTENTIAL: 1, M_ELASTIC: 1, M_DISSIPATED: 1, M_MOMENTUM: 3, M_CONTACTS: 1, M_COORDINATION: 1, M_LOST: 1, M_EXTERNAL_WORK: 1, M_REBUILDS: 1, M_TIMING: 3, M_NEIGHBOR_PAIRS: 1}
 GRID_FIELD_COMPONENTS = {G_VELOCITY: 3, G_PRESSURE: 1, G_POROSITY: 1, G_SOURCE: 3, G_EXCHANGE: 1, G_K: 1, G_EPSILON: 1, G_NU_T: 1}
 GRID_MEASURE_COMPONENTS = {GM_TIME: 1, GM_STEP: 1, GM_COURANT: 1, GM_DIVERGENCE: 1, GM_KINETIC_ENERGY: 1, GM_PRESSURE_ITERS: 1, GM_MOMENTUM: 3, GM_MASS: 1, GM_PRESSURE_RESIDUAL: 1, GM_MOMENTUM_ITERS: 1}
+COUPLER_DIAG_COMPONENTS = {CDIAG_COURANT: 1, CDIAG_RESPONSE_RATIO: 1, CDIAG_STOKES_RANGE: 2, CDIAG_VOLUME_RATIO: 1, CDIAG_POROSITY_RANGE: 2, CDIAG_SOLID_VOLUME: 2, CDIAG_REYNOLDS_RANGE: 2, CDIAG_EXCHANGES: 1, CDIAG_TIME: 1, CDIAG_MIN_RESPONSE_TIME: 1, CDIAG_TIMING: 3, CDIAG_PENDING_MOMENTUM: 3}
 _PROTOTYPES = {
     'granula_version_number': ('int', ()),
     'granula_version_string': ('s', ()),
@@ -381,6 +382,7 @@ lib = _load()
 LIBRARY_PATH = lib._name
 
 WRITE_FN = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t)
+READ_FN = ctypes.CFUNCTYPE(ctypes.c_size_t, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t)
 LOG_FN = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_int, ctypes.c_char_p)
 
 
@@ -828,6 +830,106 @@ class Grid(_Handle):
         out = (ctypes.c_double * max(ncomp, 3))()
         self._check(lib.granula_grid_measure(self._h, int(quantity), out))
         return out[0] if ncomp == 1 else tuple(out[:ncomp])
+
+
+# ---------------------------------------------------------------- coupler
+class _Source:
+    """A read callback serving bytes (granula_read_fn)."""
+
+    def __init__(self, data):
+        self.data = memoryview(bytes(data))
+        self.pos = 0
+        self.fn = READ_FN(self._read)
+
+    def _read(self, _user, buf, n):
+        m = min(n, len(self.data) - self.pos)
+        ctypes.memmove(buf, bytes(self.data[self.pos:self.pos + m]), m)
+        self.pos += m
+        return m
+
+    def ptr(self):
+        return ctypes.cast(self.fn, ctypes.c_void_p)
+
+
+class Coupler(_Handle):
+    """The DEM-CFD coupler (granula_coupler_*) of a particle system and a grid.
+
+    Both are borrowed, not copied: the coupler keeps references to them, and
+    the C library refuses to destroy them while it lives (close the coupler
+    first; closing the context closes its handles newest first, which does)."""
+
+    _destroy = staticmethod(lambda h: lib.granula_coupler_destroy(h))
+
+    def __init__(self, ctx, particles, grid):
+        if ctx._h is None:
+            raise ValueError("context is closed")
+        self.ctx = ctx
+        self.particles, self.grid = particles, grid
+        p = ctypes.c_void_p()
+        ctx.check(lib.granula_coupler_create(ctx._h, particles._h, grid._h, ctypes.byref(p)))
+        self._h = p.value
+        ctx._children.append(self)
+
+    def set_drag(self, model):
+        """GRANULA_DRAG_* (granula.DRAG_DIFELICE, ...)."""
+        self._check(lib.granula_coupler_set_drag(self._h, int(model)))
+
+    def set_cd(self, law):
+        """GRANULA_CD_* drag-coefficient law."""
+        self._check(lib.granula_coupler_set_cd(self._h, int(law)))
+
+    def set_porosity(self, method=None, smoothing_length=0.0, min_porosity=0.05):
+        """Porosity method (default overlap), smoothing length (m), lower clamp."""
+        method = POROSITY_OVERLAP if method is None else int(method)
+        self._check(lib.granula_coupler_set_porosity(self._h, method, float(smoothing_length), float(min_porosity)))
+
+    def set_substeps(self, k):
+        self._check(lib.granula_coupler_set_substeps(self._h, int(k)))
+
+    def set_mode(self, mode):
+        """COUPLE_SEQUENTIAL or COUPLE_CONCURRENT."""
+        self._check(lib.granula_coupler_set_mode(self._h, int(mode)))
+
+    def set_fluid(self, density, viscosity):
+        self._check(lib.granula_coupler_set_fluid(self._h, float(density), float(viscosity)))
+
+    def set_periodic(self, periodic):
+        self._check(lib.granula_coupler_set_periodic(self._h, (ctypes.c_int * 3)(*[int(bool(x)) for x in periodic])))
+
+    def update(self):
+        self._check(lib.granula_coupler_update(self._h))
+
+    def step(self, nexchanges=1):
+        """Advance nexchanges exchanges (substeps DEM steps and one fluid step each)."""
+        self._check(lib.granula_coupler_step(self._h, int(nexchanges)))
+
+    def diagnostics(self, quantity):
+        """A GRANULA_CDIAG_* diagnostic (constant or lower-case name): a float, or a tuple."""
+        if isinstance(quantity, str):
+            quantity = globals()["CDIAG_" + quantity.upper()]
+        ncomp = COUPLER_DIAG_COMPONENTS.get(int(quantity), 1)
+        out = (ctypes.c_double * 3)()
+        self._check(lib.granula_coupler_diagnostics(self._h, int(quantity), out))
+        return out[0] if ncomp == 1 else tuple(out[:ncomp])
+
+    def save(self, path):
+        """Coupled checkpoint (coupler, its particles and its grid) to a file."""
+        self._check(lib.granula_coupler_save_file(self._h, os.fsencode(path)))
+
+    def load(self, path):
+        """Restart the coupler and both borrowed handles from a file."""
+        self._check(lib.granula_coupler_load_file(self._h, os.fsencode(path)))
+
+    def dumps(self):
+        """The coupled checkpoint as bytes."""
+        sink = _Sink()
+        st = lib.granula_coupler_save(self._h, sink.ptr(), None)
+        return sink.finish(self.ctx, st)
+
+    def loads(self, data):
+        """Restart from a checkpoint held in bytes (as dumps() gives)."""
+        src = _Source(data)
+        self._check(lib.granula_coupler_load(self._h, src.ptr(), None))
 
 
 # ---------------------------------------------------------------- output

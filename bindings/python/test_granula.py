@@ -135,6 +135,87 @@ def particles():
     expect(ps._h is None and vtk._h is None, "context close destroyed the handles")
 
 
+def settling_scene(ctx, mode):
+    """A sphere (D = 2 mm, 2650 kg/m^3) settling in water in a 3 x 3 x 16 column
+    with an open top (Zhao thesis Ch. 6.2.1, as in test_coupler.c)."""
+    ps = granula.Particles(ctx)
+    mat = ps.add_material(density=2650.0, kn=10.0, ks=9.0)
+    ps.set_timestep(1e-5)
+    ps.set_gravity((0.0, 0.0, -9.81))
+    ps.set_box((0.0, 0.0, 0.0), (0.045, 0.045, 0.24))
+    ps.add([[0.0225, 0.0225, 0.2]], 1e-3, mat)
+    g = granula.Grid(ctx, (3, 3, 16), (0.0, 0.0, 0.0), (0.045, 0.045, 0.24))
+    g.set_fluid(1000.0, 1e-3)
+    g.set_gravity((0.0, 0.0, -9.81))
+    g.set_bc(5, granula.BC_PRESSURE, (0.0, 0.0, 0.0))
+    c = granula.Coupler(ctx, ps, g)
+    c.set_fluid(1000.0, 1e-3)
+    c.set_substeps(10)
+    c.set_mode(mode)
+    return ps, g, c
+
+
+def bits(*arrays):
+    """Every double as its exact hex form (distinguishes -0.0, compares NaNs)."""
+    out = []
+    for a in arrays:
+        if isinstance(a, float):
+            out.append(a.hex())
+            continue
+        for x in as_list(a):
+            out.extend(float(y).hex() for y in (x if isinstance(x, (list, tuple)) else [x]))
+    return out
+
+
+def coupled_state(ps, g, c):
+    return bits(ps.get("position"), ps.get("velocity"), ps.get("drag_velocity"), ps.get("fluid_force"),
+                g.get("velocity"), g.get("pressure"), g.get("porosity"), c.diagnostics("time"),
+                c.diagnostics("exchanges"), list(c.diagnostics("pending_momentum")), list(c.diagnostics("reynolds_range")))
+
+
+def coupler():
+    """Coupler wrapper: N exchanges == N/2, dumps(), loads() into fresh handles,
+    N/2 (bit for bit, both modes); a file round trip; a bad stream raises
+    E_FORMAT and leaves the target as it was."""
+    n = 60
+    for mode in (granula.COUPLE_SEQUENTIAL, granula.COUPLE_CONCURRENT):
+        with granula.Context() as ctx:
+            ps, g, c = settling_scene(ctx, mode)
+            c.step(n)
+            ref = coupled_state(ps, g, c)
+            v = ps.get("velocity")
+            expect(as_list(v)[0][2] < -0.01, "the sphere settles (v_z %r)" % (as_list(v)[0][2],))
+            ps2, g2, c2 = settling_scene(ctx, mode)
+            c2.step(n // 2)
+            blob = c2.dumps()
+            expect(blob[:8] == b"GRNLCKPT" and blob[12] == 3, "a kind-3 checkpoint")
+            ps3 = granula.Particles(ctx)
+            g3 = granula.Grid(ctx, (3, 3, 16), (0.0, 0.0, 0.0), (0.045, 0.045, 0.24))
+            c3 = granula.Coupler(ctx, ps3, g3)
+            expect(raises(granula.E_FORMAT, c3.loads, blob[:len(blob) // 2]), "a truncated stream raises E_FORMAT")
+            expect(len(ps3) == 0, "a refused load leaves the particles untouched")
+            expect(raises(granula.E_STATE, lib_load_particles, ps3), "a borrowed particle system refuses its own load")
+            c3.loads(blob)
+            c3.step(n - n // 2)
+            expect(coupled_state(ps3, g3, c3) == ref, "mode %d: restart through bytes is bitwise" % mode)
+            with tempfile.TemporaryDirectory() as d:
+                path = os.path.join(d, "run.ckpt")
+                c.save(path)
+                ps4 = granula.Particles(ctx)
+                g4 = granula.Grid(ctx, (3, 3, 16), (0.0, 0.0, 0.0), (0.045, 0.045, 0.24))
+                c4 = granula.Coupler(ctx, ps4, g4)
+                c4.load(path)
+                expect(coupled_state(ps4, g4, c4) == ref, "mode %d: file round trip is bitwise" % mode)
+                expect(raises(granula.E_IO, c4.load, os.path.join(d, "missing.ckpt")), "a missing file raises E_IO")
+    # the context closed the couplers before their particles and grids
+
+
+def lib_load_particles(ps):
+    """granula_particles_load on a handle (a coupler borrows it: refused)."""
+    src = granula._Source(b"")
+    ps._check(granula.lib.granula_particles_load(ps._h, src.ptr(), None))
+
+
 def library_lookup():
     env = dict(os.environ, GRANULA_LIBRARY="/nonexistent/libgranula.so")
     r = subprocess.run([sys.executable, "-c", "import granula"], cwd=HERE, env=env, capture_output=True, text=True)
@@ -166,6 +247,7 @@ def docs_examples():
 
 core()
 particles()
+coupler()
 docs_examples()
 if not os.environ.get("GRANULA_PY_NO_NUMPY"):
     library_lookup()
