@@ -91,13 +91,15 @@ static const double LO[3] = {0, 0, 0}, HI[3] = {0.04, 0.04, 0.08};
 
 /* An empty particle system, a grid of the scene's cells and box, a coupler
  * on them: what a restart starts from. */
-static trio trio_fresh(granula_ctx *ctx) {
+static trio trio_fresh3(granula_ctx *cp, granula_ctx *cg, granula_ctx *ctx) {
   trio t = {ctx, NULL, NULL, NULL};
-  GR_OK(ctx, granula_particles_create(ctx, &t.ps));
-  GR_OK(ctx, granula_grid_create(ctx, NCELL, LO, HI, &t.g));
+  GR_OK(cp, granula_particles_create(cp, &t.ps));
+  GR_OK(cg, granula_grid_create(cg, NCELL, LO, HI, &t.g));
   GR_OK(ctx, granula_coupler_create(ctx, t.ps, t.g, &t.c));
   return t;
 }
+
+static trio trio_fresh(granula_ctx *ctx) { return trio_fresh3(ctx, ctx, ctx); }
 
 static void trio_free(trio *t) {
   ck_assert_int_eq(granula_coupler_destroy(t->c), GRANULA_OK);
@@ -112,8 +114,8 @@ static void trio_free(trio *t) {
  * (thesis form), the pressure-gradient force and the porosity change of
  * the continuity equation all active; periodic along x.  `variant` changes
  * the settings so that a target handle differs from the source. */
-static trio scene(granula_ctx *ctx, int mode, int variant) {
-  trio t = trio_fresh(ctx);
+static trio scene3(granula_ctx *cp, granula_ctx *cg, granula_ctx *ctx, int mode, int variant) {
+  trio t = trio_fresh3(cp, cg, ctx);
   int m;
   GR_OK(ctx, granula_particles_add_material(t.ps, &m));
   GR_OK(ctx, granula_particles_set_material(t.ps, m, GRANULA_MAT_DENSITY, 2650));
@@ -167,6 +169,8 @@ static trio scene(granula_ctx *ctx, int mode, int variant) {
   GR_OK(ctx, granula_coupler_set_mode(t.c, mode));
   return t;
 }
+
+static trio scene(granula_ctx *ctx, int mode, int variant) { return scene3(ctx, ctx, ctx, mode, variant); }
 
 /* ------------------------------------------------------------ state snapshots */
 
@@ -316,6 +320,41 @@ START_TEST(coupler_bitwise_restart_sequential) { bitwise_restart(GRANULA_COUPLE_
 END_TEST
 
 START_TEST(coupler_bitwise_restart_concurrent) { bitwise_restart(GRANULA_COUPLE_CONCURRENT); }
+END_TEST
+
+/* Particles, grid and coupler in three contexts (the particles' with two
+ * threads, as docs/theory-coupling.md suggests for concurrent mode): the
+ * restart into fresh handles of the same three contexts is bitwise, and
+ * every context is left with nothing allocated but a thread pool. */
+START_TEST(coupler_restart_separate_contexts) {
+  const int64_t N = 30;
+  granula_ctx *cp = gr_ctx(), *cg = gr_ctx(), *cc = gr_ctx();
+  GR_OK(cp, granula_ctx_set_threads(cp, 2));
+  trio a = scene3(cp, cg, cc, GRANULA_COUPLE_CONCURRENT, 0), b = scene3(cp, cg, cc, GRANULA_COUPLE_CONCURRENT, 0);
+  GR_OK(cc, granula_coupler_step(a.c, N));
+  GR_OK(cc, granula_coupler_step(b.c, N / 2));
+  membuf m = saved_coupler(&b);
+  trio_free(&b);
+  trio f = trio_fresh3(cp, cg, cc);
+  memsrc s = src_of(m.data, m.len);
+  GR_OK(cc, granula_coupler_load(f.c, mem_read, &s));
+  GR_OK(cc, granula_coupler_step(f.c, N - N / 2));
+  snap sa = take(&a), sf = take(&f);
+  snap_eq(&sa, &sf, "restart across three contexts");
+  snap_free(&sa);
+  snap_free(&sf);
+  free(m.data);
+  trio_free(&a);
+  trio_free(&f);
+  granula_ctx *all[3] = {cp, cg, cc};
+  for (int k = 0; k < 3; k++) {
+    int64_t used = -1, peak = 0;
+    GR_OK(all[k], granula_ctx_memory(all[k], &used, &peak));
+    /* the two-thread context keeps its thread pool (232 bytes) until it is destroyed */
+    ck_assert_msg(used == 0 || (k == 0 && used < 1024), "context %d keeps %lld bytes", k, (long long)used);
+    ck_assert_int_eq(granula_ctx_destroy(all[k]), GRANULA_OK);
+  }
+}
 END_TEST
 
 /* The borrowed handles refuse their own loads; the coupler's load is the way. */
@@ -801,6 +840,7 @@ Suite *granula_suite_coupler_checkpoint(void) {
   tcase_set_timeout(t, 240); /* generous: the machine is shared */
   tcase_add_test(t, coupler_bitwise_restart_sequential);
   tcase_add_test(t, coupler_bitwise_restart_concurrent);
+  tcase_add_test(t, coupler_restart_separate_contexts);
   tcase_add_test(t, coupler_borrowed_handles);
   tcase_add_test(t, coupler_newer_minor_loads);
   tcase_add_test(t, coupler_files_and_io);
