@@ -196,6 +196,18 @@ def check_excess(ctx, vtk, d):
     p = g.get("pressure")
     expect(np.max(np.abs(p - p0 - rho * grav * (H - z))) < 1e-8 * scale, "hydrostatic column: p = p0 + rho g (H - z)")
     g.close()
+    # (1b) closed box, tilted gravity: no fixed-pressure face, so the reference
+    # is the box centre and the mean pressure; at rest the excess is ~0
+    g = granula.Grid(ctx, (4, 3, 5), (0.0, -0.1, 0.0), (0.4, 0.2, 0.5))
+    g.set_gravity((2.0, -1.0, -9.0))
+    g.set("porosity", 0.4 + 0.6 * rng.random(g.ncells))
+    g.set_timestep(1e-3)
+    g.step(3)
+    pe, _ = excess_read_back(g, vtk, os.path.join(d, "closed.vti"))
+    closed = np.max(np.abs(pe))
+    expect(closed < 1e-8 * rho * 9.3 * 0.5, "closed box at rest: max |excess| %.3g Pa" % closed)
+    expect(np.ptp(g.get("pressure")) > 1000, "closed box: the hydrostatic pressure itself is not trivial")
+    g.close()
     # (2) permeameter: an excess that grows linearly with depth
     dP = 2000.0
     g = granula.Grid(ctx, (2, 2, 10), (0.0, 0.0, 0.0), (0.2, 0.2, H))
@@ -215,8 +227,8 @@ def check_excess(ctx, vtk, d):
     # p is linear to the pressure solver's tolerance (rtol 1e-9 of the flux sizes): 1e-6 dP is generous
     expect(err < 1e-6 * dP, "permeameter: excess off dP (z_top - z) / H by %.3g Pa" % err)
     expect(np.max(pe) > 0.9 * dP, "permeameter: the excess near the bottom is ~dP")
-    print("excess pore pressure read back: hydrostatic max |p_e| %.2g Pa of rho g H %.4g Pa; permeameter error %.2g Pa of dP %g Pa"
-          % (hydro, scale, err, dP))
+    print("excess pore pressure read back: hydrostatic max |p_e| %.2g Pa of rho g H %.4g Pa (closed box %.2g Pa); "
+          "permeameter error %.2g Pa of dP %g Pa" % (hydro, scale, closed, err, dP))
     g.close()
 
 
