@@ -760,6 +760,45 @@ START_TEST(coupler_files_and_io) {
 }
 END_TEST
 
+/* Found by the fuzzer through a loaded checkpoint: a particle with a huge
+ * (finite) coordinate made the porosity weights cast an out-of-range double
+ * to an index (undefined behaviour).  Such a particle now deposits into the
+ * nearest cell like any particle outside the grid: the deposited solid volume
+ * equals the particle volumes (to 1e-12: a sum of a few products), on a
+ * non-periodic and on a periodic axis; a sphere over 2^20 cells of a
+ * periodic axis is refused with GRANULA_E_NOMEM (no memory for its nodes;
+ * before the fix its node count overflowed and the update ran away).  The
+ * far positions matter under UBSan (the fuzz build replays the corpus entry
+ * regress-coupler-far-particle); the huge radius fails in any build. */
+START_TEST(coupler_far_particle) {
+  granula_ctx *c = gr_ctx();
+  for (int periodic = 0; periodic < 2; periodic++) {
+    trio t = trio_fresh(c);
+    int m;
+    GR_OK(c, granula_particles_add_material(t.ps, &m));
+    const double pos[6] = {4.7e286, 0.02, 0.04, 0.02, -3e250, 0.04}, rad[2] = {1e-3, 2e-3};
+    const int mat[2] = {m, m}, per[3] = {periodic, periodic, 0};
+    GR_OK(c, granula_particles_add(t.ps, 2, pos, NULL, rad, mat, NULL));
+    GR_OK(c, granula_coupler_set_periodic(t.c, per));
+    GR_OK(c, granula_coupler_update(t.c));
+    double sv[2];
+    GR_OK(c, granula_coupler_diagnostics(t.c, GRANULA_CDIAG_SOLID_VOLUME, sv));
+    ck_assert_msg(fabs(sv[0] - sv[1]) <= 1e-12 * sv[1], "deposited %.17g of %.17g m^3", sv[0], sv[1]);
+    trio_free(&t);
+  }
+  trio t = trio_fresh(c);
+  int m;
+  GR_OK(c, granula_particles_add_material(t.ps, &m));
+  const double pos[3] = {0.02, 0.02, 0.04}, big = 1e5; /* 10^7 cells of 1 cm across */
+  GR_OK(c, granula_particles_add(t.ps, 1, pos, NULL, &big, &m, NULL));
+  const int per[3] = {1, 0, 0};
+  GR_OK(c, granula_coupler_set_periodic(t.c, per));
+  ck_assert_int_eq(granula_coupler_update(t.c), GRANULA_E_NOMEM);
+  trio_free(&t);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
 /* The coupler inputs of the fuzz corpus (mode byte bit 2; tests/fuzz/fuzz_load.c)
  * through granula_coupler_load on the harness's trio: only GRANULA_OK,
  * GRANULA_E_FORMAT or GRANULA_E_NOMEM; the coupler seeds load. */
@@ -850,6 +889,7 @@ Suite *granula_suite_coupler_checkpoint(void) {
   tcase_add_test(r, coupler_refuses_bad_streams);
   tcase_add_test(r, coupler_alloc_failure);
   tcase_add_test(r, coupler_fuzz_corpus_replay);
+  tcase_add_test(r, coupler_far_particle);
   suite_add_tcase(s, r);
   return s;
 }

@@ -60,6 +60,16 @@ static int64_t clamp_index(double x, double lo, double h, int64_t n, int periodi
   return (int64_t)f;
 }
 
+/* floor(v) as an index, saturated at +-2^40 (a NaN gives -2^40): no cast of
+ * an out-of-range double, whatever the coordinates of a particle */
+static int64_t floor_index(double v) {
+  const double big = 1099511627776.0; /* 2^40 */
+  double f = floor(v);
+  if (!(f > -big)) return -((int64_t)1 << 40);
+  if (f > big) return (int64_t)1 << 40;
+  return (int64_t)f;
+}
+
 int granula__weights_build(granula_ctx *ctx, granula__weights *wt, const granula__cgrid *g, int method,
                            double smoothing, int64_t np, const double *pos, const double *radius) {
   const int64_t nx = g->n[0], ny = g->n[1];
@@ -76,8 +86,15 @@ int granula__weights_build(granula_ctx *ctx, granula__weights *wt, const granula
     if (!single) {
       single = 1;
       for (int d = 0; d < 3; d++) {
-        i0[d] = (int64_t)floor((x[d] - r - g->lo[d]) / g->h[d]);
-        i1[d] = (int64_t)floor((x[d] + r - g->lo[d]) / g->h[d]);
+        i0[d] = floor_index((x[d] - r - g->lo[d]) / g->h[d]);
+        i1[d] = floor_index((x[d] + r - g->lo[d]) / g->h[d]);
+        if (!g->periodic[d]) { /* cells beyond -1 and n are outside and skipped anyway: same weights */
+          const int64_t hi = g->n[d];
+          i0[d] = i0[d] < -1 ? -1 : (i0[d] > hi ? hi : i0[d]);
+          i1[d] = i1[d] < -1 ? -1 : (i1[d] > hi ? hi : i1[d]);
+        } else if (i1[d] - i0[d] > ((int64_t)1 << 20)) {
+          return GRANULA_E_NOMEM; /* a sphere over 2^20 cells of a periodic axis: no memory for its nodes */
+        }
         if (i1[d] != i0[d]) single = 0;
       }
     }
