@@ -770,6 +770,18 @@ END_TEST
  * before the fix its node count overflowed and the update ran away).  The
  * far positions matter under UBSan (the fuzz build replays the corpus entry
  * regress-coupler-far-particle); the huge radius fails in any build. */
+/* Periodic axes for the particles' box (which then wraps positions along
+ * them; no box otherwise: unbounded), the grid's faces and the coupler alike. */
+static void set_periodic(trio *t, const int per[3]) {
+  if (per[0] || per[1] || per[2]) GR_OK(t->ctx, granula_particles_set_box(t->ps, LO, HI, per));
+  for (int d = 0; d < 3; d++)
+    if (per[d]) {
+      GR_OK(t->ctx, granula_grid_set_bc(t->g, 2 * d, GRANULA_BC_PERIODIC, NULL));
+      GR_OK(t->ctx, granula_grid_set_bc(t->g, 2 * d + 1, GRANULA_BC_PERIODIC, NULL));
+    }
+  GR_OK(t->ctx, granula_coupler_set_periodic(t->c, per));
+}
+
 START_TEST(coupler_far_particle) {
   granula_ctx *c = gr_ctx();
   for (int periodic = 0; periodic < 2; periodic++) {
@@ -779,7 +791,7 @@ START_TEST(coupler_far_particle) {
     const double pos[6] = {4.7e286, 0.02, 0.04, 0.02, -3e250, 0.04}, rad[2] = {1e-3, 2e-3};
     const int mat[2] = {m, m}, per[3] = {periodic, periodic, 0};
     GR_OK(c, granula_particles_add(t.ps, 2, pos, NULL, rad, mat, NULL));
-    GR_OK(c, granula_coupler_set_periodic(t.c, per));
+    set_periodic(&t, per);
     GR_OK(c, granula_coupler_update(t.c));
     double sv[2];
     GR_OK(c, granula_coupler_diagnostics(t.c, GRANULA_CDIAG_SOLID_VOLUME, sv));
@@ -792,7 +804,7 @@ START_TEST(coupler_far_particle) {
   const double pos[3] = {0.02, 0.02, 0.04}, big = 1e5; /* 10^7 cells of 1 cm across */
   GR_OK(c, granula_particles_add(t.ps, 1, pos, NULL, &big, &m, NULL));
   const int per[3] = {1, 0, 0};
-  GR_OK(c, granula_coupler_set_periodic(t.c, per));
+  set_periodic(&t, per);
   ck_assert_int_eq(granula_coupler_update(t.c), GRANULA_E_NOMEM);
   trio_free(&t);
   ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
