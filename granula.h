@@ -1085,8 +1085,9 @@ GRANULA_API int granula_particles_load_file(granula_particles *ps, const char *p
 
 /* Save a coupler together with the particle system and the grid it
  * borrows, as one checkpoint (kind 3): the coupler's settings (drag model,
- * C_d law, porosity method, smoothing and clamp, mode, substeps, fluid,
- * periodic axes), its counters (exchanges, coupled time, the last exchange
+ * C_d law, porosity method, smoothing and clamp, mode, substeps; also the
+ * fluid and periodic axes, which the coupler takes again from the grid and
+ * the particle box at every step), its counters (exchanges, coupled time, the last exchange
  * interval), in concurrent mode the reaction of the last DEM interval still
  * to be given to the fluid, the diagnostics of the last exchange and the
  * cumulative timing, followed by everything granula_particles_save and

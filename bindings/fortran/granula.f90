@@ -535,6 +535,7 @@ contains
     st = granula_coupler_set_mode(self%ptr, int(mode, c_int))
   end function cpl_set_mode
 
+  ! Deprecated no-op in C (the coupler takes the fluid from the grid); kept for old callers
   function cpl_set_fluid(self, density, viscosity) result(st)
     class(granula_fluid_coupler), intent(inout) :: self
     real(c_double), intent(in) :: density, viscosity
@@ -542,6 +543,7 @@ contains
     st = granula_coupler_set_fluid(self%ptr, density, viscosity)
   end function cpl_set_fluid
 
+  ! Deprecated no-op in C (the periodic axes are the particle box's and the grid's)
   function cpl_set_periodic(self, periodic) result(st)
     class(granula_fluid_coupler), intent(inout) :: self
     integer, intent(in) :: periodic(3)

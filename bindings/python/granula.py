@@ -898,9 +898,11 @@ class Coupler(_Handle):
         self._check(lib.granula_coupler_set_mode(self._h, int(mode)))
 
     def set_fluid(self, density, viscosity):
+        """Deprecated no-op (the coupler takes the fluid from the grid); arguments checked."""
         self._check(lib.granula_coupler_set_fluid(self._h, float(density), float(viscosity)))
 
     def set_periodic(self, periodic):
+        """Deprecated no-op (the periodic axes are the particle box's and the grid's)."""
         self._check(lib.granula_coupler_set_periodic(self._h, (ctypes.c_int * 3)(*[int(bool(x)) for x in periodic])))
 
     def update(self):

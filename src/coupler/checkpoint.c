@@ -3,7 +3,9 @@
  *
  * What granula_coupler_step reads from a previous exchange, beyond the
  * particles and the grid: the settings (drag model, C_d law, porosity
- * method, smoothing, clamp, mode, substeps, fluid, periodic axes), the
+ * method, smoothing, clamp, mode, substeps; the fluid and the periodic axes
+ * are stored too, although the step takes them again from the grid and the
+ * particle box), the
  * length of the last exchange interval (concurrent mode learns it from the
  * DEM and runs the next fluid step over it), the counters, and in
  * concurrent mode the lagged reaction (the momentum source and exchange
