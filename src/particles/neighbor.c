@@ -221,9 +221,17 @@ static int setup_grid(granula_particles *ps, const char *fn) {
     for (int d = 0; d < 3; d++) {
       ps->glo[d] = lo[d] - cut;
       double ext = hi[d] - lo[d] + 2 * cut;
-      int64_t n = (int64_t)(ext / bin) + 1;
+      /* saturated before the cast and the product (far particles: ext beyond the range of int64_t,
+       * or infinite; a NaN, inf / inf, gives 1 bin): past 64 n_all_est the branch is the same */
+      const double q = ext / bin;
+      const int64_t cap = 64 * n_all_est + 1;
+      int64_t n = q < (double)cap ? (int64_t)q + 1 : (q == q ? cap : 1);
       if (n < 1) n = 1;
       ps->gn[d] = n;
+      if (n > cap / total) {
+        total = cap;
+        break;
+      }
       total *= n;
       if (total > 64 * n_all_est) break;
     }
