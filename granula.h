@@ -992,9 +992,13 @@ GRANULA_API int granula_vtk_save_contacts(granula_vtk *vtk, const granula_partic
 
 /* The fluid grid as ImageData (.vti): WholeExtent 0..n per axis, Origin =
  * lo, Spacing = the cell sizes (granula_grid_get_geometry); cell data, x
- * fastest: "velocity" (3), "pressure", "porosity", and with the k-epsilon
- * model "k", "epsilon", "nu_t" (Float64).  Excess pore pressure is not
- * written (the grid does not expose its hydrostatic reference). */
+ * fastest: "velocity" (3), "pressure", "excess_pore_pressure", "porosity",
+ * and with the k-epsilon model "k", "epsilon", "nu_t" (Float64).  The excess
+ * pore pressure is p - p_ref - rho g . (x - x_ref) at the cell centres x,
+ * with the grid's density and gravity; the reference is the fixed-pressure
+ * face (GRANULA_BC_PRESSURE or _OUTFLOW) highest against gravity (x_ref its
+ * centre, p_ref its value), or without one the centre of the box and the
+ * mean cell pressure (docs/paraview.md). */
 GRANULA_API int granula_vtk_write_grid(granula_vtk *vtk, const granula_grid *g, granula_write_fn write, void *user);
 GRANULA_API int granula_vtk_save_grid(granula_vtk *vtk, const granula_grid *g, const char *path);
 
@@ -1078,6 +1082,33 @@ GRANULA_API int granula_particles_load(granula_particles *ps, granula_read_fn re
 /* Path helpers, as granula_grid_save_file / granula_grid_load_file. */
 GRANULA_API int granula_particles_save_file(const granula_particles *ps, const char *path);
 GRANULA_API int granula_particles_load_file(granula_particles *ps, const char *path);
+
+/* Save a coupler together with the particle system and the grid it
+ * borrows, as one checkpoint (kind 3): the coupler's settings (drag model,
+ * C_d law, porosity method, smoothing and clamp, mode, substeps; also the
+ * fluid and periodic axes, which the coupler takes again from the grid and
+ * the particle box at every step), its counters (exchanges, coupled time, the last exchange
+ * interval), in concurrent mode the reaction of the last DEM interval still
+ * to be given to the fluid, the diagnostics of the last exchange and the
+ * cumulative timing, followed by everything granula_particles_save and
+ * granula_grid_save write.  Nothing is changed.  GRANULA_E_IO if the write
+ * callback fails. */
+GRANULA_API int granula_coupler_save(const granula_coupler *c, granula_write_fn write, void *user);
+/* Load a coupler checkpoint into c and the two handles it borrows (e.g. a
+ * fresh coupler created on a fresh particle system and a fresh grid of the
+ * same cells and box as the saved one): the coupler's settings and state,
+ * the whole particle state and the whole grid state are replaced, so that
+ * granula_coupler_step continues bitwise as the saved run would have.  The
+ * stream is parsed and validated completely before any of the three is
+ * changed: on failure (GRANULA_E_FORMAT for a truncated, corrupted,
+ * foreign, other-kind, newer-major or incompatible stream, e.g. of another
+ * grid; GRANULA_E_IO; GRANULA_E_NOMEM) c, its particles and its grid are
+ * all exactly as they were.  This is the way to restart borrowed handles
+ * (granula_particles_load and granula_grid_load refuse them). */
+GRANULA_API int granula_coupler_load(granula_coupler *c, granula_read_fn read, void *user);
+/* Path helpers, as granula_grid_save_file / granula_grid_load_file. */
+GRANULA_API int granula_coupler_save_file(const granula_coupler *c, const char *path);
+GRANULA_API int granula_coupler_load_file(granula_coupler *c, const char *path);
 
 /* ---- checkpoint: end ---- */
 
