@@ -316,6 +316,41 @@ static void bitwise_restart(int mode) {
   ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
 }
 
+/* A coupler destroyed right after a load (no step taken) still hands the
+ * particles back without fluid forces: drag coefficient, drag velocity and
+ * external force are all zero afterwards. */
+START_TEST(coupler_destroy_after_load_resets) {
+  granula_ctx *c = gr_ctx();
+  trio b = scene(c, GRANULA_COUPLE_SEQUENTIAL, 0);
+  GR_OK(c, granula_coupler_step(b.c, 5));
+  membuf m = saved_coupler(&b);
+  trio f = trio_fresh(c);
+  memsrc s = src_of(m.data, m.len);
+  GR_OK(c, granula_coupler_load(f.c, mem_read, &s));
+  int64_t np;
+  GR_OK(c, granula_particles_count(f.ps, &np));
+  ck_assert(np > 0);
+  double *cp = malloc((size_t)np * 3 * sizeof *cp);
+  GR_OK(c, granula_particles_get(f.ps, GRANULA_P_DRAG_COEFF, 0, np, cp));
+  int nonzero = 0;
+  for (int64_t i = 0; i < np; i++) nonzero += cp[i] != 0;
+  ck_assert_msg(nonzero > 0, "the loaded particles carry no drag: the test would prove nothing");
+  ck_assert_int_eq(granula_coupler_destroy(f.c), GRANULA_OK);
+  f.c = NULL;
+  const int fields[3] = {GRANULA_P_DRAG_COEFF, GRANULA_P_DRAG_VELOCITY, GRANULA_P_EXTERNAL_FORCE};
+  for (int k = 0; k < 3; k++) {
+    GR_OK(c, granula_particles_get(f.ps, fields[k], 0, np, cp));
+    int nc = k == 0 ? 1 : 3;
+    for (int64_t i = 0; i < np * nc; i++) ck_assert_msg(cp[i] == 0.0, "field %d of value %d not reset: %g", fields[k], (int)i, cp[i]);
+  }
+  free(cp);
+  free(m.data);
+  trio_free(&b);
+  trio_free(&f);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
 START_TEST(coupler_bitwise_restart_sequential) { bitwise_restart(GRANULA_COUPLE_SEQUENTIAL); }
 END_TEST
 
@@ -891,6 +926,7 @@ Suite *granula_suite_coupler_checkpoint(void) {
   tcase_set_timeout(t, 240); /* generous: the machine is shared */
   tcase_add_test(t, coupler_bitwise_restart_sequential);
   tcase_add_test(t, coupler_bitwise_restart_concurrent);
+  tcase_add_test(t, coupler_destroy_after_load_resets);
   tcase_add_test(t, coupler_restart_separate_contexts);
   tcase_add_test(t, coupler_borrowed_handles);
   tcase_add_test(t, coupler_newer_minor_loads);

@@ -354,16 +354,18 @@ static void free_all(granula_coupler *c) {
 int granula_coupler_destroy(granula_coupler *c) {
   if (!c) return GRANULA_OK;
   int retained = c->ps != NULL;
-  if (c->ps && c->ready && c->np > 0) {
-    /* hand the particles back without fluid forces (best effort; the count may have changed) */
+  if (c->ps) {
+    /* hand the particles back without fluid forces, also after a load or
+     * a change of count (best effort: in fixed chunks, no allocation here) */
     int64_t np;
-    if (granula_particles_count(c->ps, &np) == GRANULA_OK && np > 0 && (size_t)np <= c->cap) {
-      memset(c->cp, 0, (size_t)np * sizeof *c->cp);
-      memset(c->up, 0, (size_t)np * 3 * sizeof *c->up);
-      granula_particles_set(c->ps, GRANULA_P_DRAG_COEFF, 0, np, c->cp);
-      granula_particles_set(c->ps, GRANULA_P_DRAG_VELOCITY, 0, np, c->up);
-      granula_particles_set(c->ps, GRANULA_P_EXTERNAL_FORCE, 0, np, c->up);
-    }
+    static const double zero[3 * 256];
+    if (granula_particles_count(c->ps, &np) == GRANULA_OK)
+      for (int64_t f = 0; f < np; f += 256) {
+        int64_t k = np - f < 256 ? np - f : 256;
+        granula_particles_set(c->ps, GRANULA_P_DRAG_COEFF, f, k, zero);
+        granula_particles_set(c->ps, GRANULA_P_DRAG_VELOCITY, f, k, zero);
+        granula_particles_set(c->ps, GRANULA_P_EXTERNAL_FORCE, f, k, zero);
+      }
   }
   granula_ctx *ctx = c->ctx;
   if (retained) {
