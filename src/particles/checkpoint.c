@@ -22,6 +22,8 @@
  *         rebuilds, next id, count, list valid, forces valid, has fluid fields
  *   PPAR  per particle in slot order: id, material, fixed (i64), x y z R, v, w,
  *         F, T, dissipated, external work, xbuild (3) [+ F_ext, c, u, F_fluid]
+ *         (the drag factors of the integrator are derived state, recomputed
+ *         after a load)
  *   PHIS  count, per contact: id a, id b (or -1 - wall), spring, rolling, damping
  *   PRCT  (optional) valid flag, pair and wall-pair counts, the reactions of
  *         the last evaluation per listed pair (6) and wall pair (3)
@@ -145,7 +147,9 @@ static int ps_write(const granula_particles *ps, granula__wstream *w) {
       granula__w_f64s(w, ps->fext + 3 * s, 3);
       granula__w_f64(w, ps->dragc[s]);
       granula__w_f64s(w, ps->dragu + 3 * s, 3);
-      granula__w_f64s(w, ps->ffluid + 3 * s, 3);
+      double ff[3];
+      granula__ps_fluid_force(ps, s, ff);
+      granula__w_f64s(w, ff, 3);
     }
   }
   granula__w_end(w);

@@ -92,31 +92,57 @@ typedef struct {
 #endif
 
 /* Half kick of velocity by dt/2 with force F (incl. gravity and F_ext),
- * plus the exact drag relaxation toward u with coefficient c:
- *   v <- v + (1 - e^-x)(u - v) + (dt/2) phi(x) F / m,  x = c dt / (2m),
- *   phi(x) = (1 - e^-x)/x.
- * Returns the work of F_ext and drag in this half kick. */
-GR_INLINE double half_kick(double *restrict vv, const double *restrict F, double h, double im, int fluid, const double *fext,
-                           double c, const double *u) {
-  if (!fluid) {
+ * FLUID = 2: plus the exact drag relaxation toward u with coefficient c:
+ *   v <- v + om (u - v) + kf F,  om = 1 - e^-x,  kf = (dt/2) phi(x) / m,
+ *   x = c dt / (2m),  phi(x) = (1 - e^-x)/x  (om, kf cached per slot).
+ * Returns the work of F_ext and drag in this half kick (FLUID = 1: F_ext only). */
+GR_INLINE double half_kick(double *restrict vv, const double *restrict F, double h, double im, const int FLUID,
+                           const double *restrict fext, const double *restrict dk, const double *restrict u, double m) {
+  if (FLUID == 0) {
     vv[0] += h * im * F[0];
     vv[1] += h * im * F[1];
     vv[2] += h * im * F[2];
     return 0.0;
   }
-  double xx = c * h * im;
-  double om = -expm1(-xx);
-  double phi = xx > 1e-300 ? om / xx : 1.0;
-  double v0[3] = {vv[0], vv[1], vv[2]};
-  for (int d = 0; d < 3; d++) vv[d] = v0[d] + om * (u[d] - v0[d]) + h * im * phi * F[d];
-  /* kinetic-energy change m dv.v_mid minus the share of contacts and gravity */
-  double m = im > 0 ? 1.0 / im : 0.0, work = 0.0;
-  if (im > 0)
+  const double v0[3] = {vv[0], vv[1], vv[2]};
+  if (FLUID == 1) {
+    double work = 0.0;
     for (int d = 0; d < 3; d++) {
-      double vm = 0.5 * (v0[d] + vv[d]);
-      work += (m * (vv[d] - v0[d]) - h * (F[d] - fext[d])) * vm;
+      vv[d] = v0[d] + h * im * F[d];
+      work += h * fext[d] * (0.5 * (v0[d] + vv[d]));
     }
+    return work;
+  }
+  const double om = dk[0], kf = dk[1];
+  for (int d = 0; d < 3; d++) vv[d] = v0[d] + om * (u[d] - v0[d]) + kf * F[d];
+  /* kinetic-energy change m dv.v_mid minus the share of contacts and gravity
+   * (fixed particles: v = 0, so nothing) */
+  double work = 0.0;
+  for (int d = 0; d < 3; d++) {
+    const double vm = 0.5 * (v0[d] + vv[d]);
+    work += (m * (vv[d] - v0[d]) - h * (F[d] - fext[d])) * vm;
+  }
   return work;
+}
+
+/* The drag factors om, kf of every slot for the current dt, and the scene's
+ * fluid mode (0 when no particle has drag or an external force: the plain
+ * kick).  Runs once after the host changes c, F_ext, masses or dt. */
+static void drag_update(granula_particles *ps) {
+  const double h = 0.5 * ps->dt;
+  int anyc = 0, anyf = 0;
+  for (int64_t s = 0; s < ps->nlocal; s++) {
+    const double im = ps->inv_mass[s], xx = ps->dragc[s] * h * im;
+    const double om = -expm1(-xx);
+    const double phi = xx > 1e-300 ? om / xx : 1.0;
+    ps->dragk[2 * s] = om;
+    ps->dragk[2 * s + 1] = h * im * phi;
+    anyc |= om != 0.0;
+    anyf |= ps->fext[3 * s] != 0.0 || ps->fext[3 * s + 1] != 0.0 || ps->fext[3 * s + 2] != 0.0;
+  }
+  ps->fluid_mode = anyc ? 2 : anyf ? 1 : 0;
+  ps->drag_valid = 1;
+  ps->drag_dt = ps->dt;
 }
 
 GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, const int FLUID, const int PRED) {
@@ -125,14 +151,16 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
   const double *restrict fc = ps->f[c], *restrict tc = ps->t[c];
   double *restrict xn = ps->x[n], *restrict vn = ps->v[n], *restrict wn = ps->w[n];
   const double *restrict im = ps->inv_mass, *restrict ii = ps->inv_inertia, *restrict xb = ps->xbuild;
+  const double *restrict mass = ps->mass;
+  const double *restrict fext = ps->fext, *restrict dk = ps->dragk, *restrict du = ps->dragu;
   const double *restrict wextc = ps->wext[c];
   double *restrict wextn = ps->wext[n];
   const double dt = ps->dt, h = 0.5 * dt;
   double md = wk->maxdisp2;
   for (int64_t s = b; s < e; s++) {
     double vv[3] = {vc[3 * s], vc[3 * s + 1], vc[3 * s + 2]};
-    double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, FLUID ? ps->fext + 3 * s : NULL, FLUID ? ps->dragc[s] : 0.0,
-                            FLUID ? ps->dragu + 3 * s : NULL);
+    double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, FLUID ? fext + 3 * s : NULL, FLUID ? dk + 2 * s : NULL,
+                            FLUID ? du + 3 * s : NULL, FLUID == 2 ? mass[s] : 0.0);
     if (FLUID) wextn[s] = wextc[s] + work;
     vn[3 * s] = vv[0];
     vn[3 * s + 1] = vv[1];
@@ -164,12 +192,16 @@ static void drift_fn(void *arg, int64_t b, int64_t e, int worker) {
   pass_arg *a = arg;
   gr_worker *wk = &a->ps->workers[worker];
   if (a->ps->use_damping) {
-    if (a->fluid)
+    if (a->fluid == 2)
+      drift_range(a->ps, b, e, wk, 2, 1);
+    else if (a->fluid == 1)
       drift_range(a->ps, b, e, wk, 1, 1);
     else
       drift_range(a->ps, b, e, wk, 0, 1);
   } else {
-    if (a->fluid)
+    if (a->fluid == 2)
+      drift_range(a->ps, b, e, wk, 2, 0);
+    else if (a->fluid == 1)
       drift_range(a->ps, b, e, wk, 1, 0);
     else
       drift_range(a->ps, b, e, wk, 0, 0);
@@ -195,6 +227,7 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
   const double *restrict dissc = ps->diss[c];
   double *restrict dissn = ps->diss[n], *restrict wextn = ps->wext[n];
   const double *restrict wextc = ps->wext[c];
+  const double *restrict fext = ps->fext, *restrict dk = ps->dragk, *restrict du = ps->dragu;
   for (int64_t s = b; s < e; s++) {
 #if defined(__GNUC__)
     /* the reactions of a particle a few ahead: a sparse sequential stream */
@@ -222,9 +255,9 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     fy += m * gy;
     fz += m * gz;
     if (FLUID) {
-      fx += ps->fext[3 * s];
-      fy += ps->fext[3 * s + 1];
-      fz += ps->fext[3 * s + 2];
+      fx += fext[3 * s];
+      fy += fext[3 * s + 1];
+      fz += fext[3 * s + 2];
     }
     F[3 * s] = fx;
     F[3 * s + 1] = fy;
@@ -234,8 +267,8 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     T[3 * s + 2] = tz;
     if (!KICK) continue;
     double vv[3] = {vn[3 * s], vn[3 * s + 1], vn[3 * s + 2]};
-    double work = half_kick(vv, F + 3 * s, h, im[s], FLUID, FLUID ? ps->fext + 3 * s : NULL, FLUID ? ps->dragc[s] : 0.0,
-                            FLUID ? ps->dragu + 3 * s : NULL);
+    double work = half_kick(vv, F + 3 * s, h, im[s], FLUID, FLUID ? fext + 3 * s : NULL, FLUID ? dk + 2 * s : NULL,
+                            FLUID ? du + 3 * s : NULL, m);
     vn[3 * s] = vv[0];
     vn[3 * s + 1] = vv[1];
     vn[3 * s + 2] = vv[2];
@@ -247,8 +280,6 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     dissn[s] = dissc[s] + o8[6];
     if (FLUID) {
       wextn[s] += work + o8[7];
-      const double cc = ps->dragc[s];
-      for (int d = 0; d < 3; d++) ps->ffluid[3 * s + d] = ps->fext[3 * s + d] + cc * (ps->dragu[3 * s + d] - vv[d]);
     } else {
       wextn[s] = wextc[s] + o8[7];
     }
@@ -268,11 +299,13 @@ static void gather_fn(void *arg, int64_t b, int64_t e, int worker) {
   gr_worker *wk = &a->ps->workers[worker];
   if (a->mode == 0) {
     if (a->fluid)
-      gather_range(a->ps, b, e, wk, 1, 0);
+      gather_range(a->ps, b, e, wk, 1, 0); /* F_ext enters F; the drag does not */
     else
       gather_range(a->ps, b, e, wk, 0, 0);
   } else {
-    if (a->fluid)
+    if (a->fluid == 2)
+      gather_range(a->ps, b, e, wk, 2, 1);
+    else if (a->fluid == 1)
       gather_range(a->ps, b, e, wk, 1, 1);
     else
       gather_range(a->ps, b, e, wk, 0, 1);
@@ -331,7 +364,7 @@ static void setup_forces(granula_particles *ps, int forces) {
   granula__ghost_forward(ps, n);
   for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time, ps->wall[w].pcur);
   ps->kdt = 0.0;
-  pass_arg a = {ps, ps->has_fluid, 0};
+  pass_arg a = {ps, ps->fluid_mode, 0};
   reset_workers(ps);
   granula__parallel_for(ps->ctx, ps->ntasks, 1, force_fn, &a);
   ps->contacts_valid = 1;
@@ -364,6 +397,8 @@ int granula__prepare(granula_particles *ps, const char *fn, int check, int conta
     if (st) return st;
   }
   if (ps->ntasks != nthreads_capped(ps->ctx)) granula__partition(ps);
+  if (!ps->has_fluid) ps->fluid_mode = 0;
+  else if (!ps->drag_valid || ps->drag_dt != ps->dt) drag_update(ps);
   if (!ps->forces_valid || (contacts && !ps->contacts_valid)) {
     double t0 = granula__now();
     setup_forces(ps, !ps->forces_valid);
@@ -506,6 +541,7 @@ static void region_fn(void *arg, int64_t b, int64_t e, int worker) {
         ps->cur = nb;
         ps->rbuf = nb;
         ps->contacts_valid = 1;
+        ps->ffluid_stale = 1;
         ps->time += ps->dt;
         ps->step++;
         r->done++;
@@ -531,7 +567,7 @@ static int integrate_threads(granula_particles *ps, int64_t nsteps, const char *
     r.T = T;
     r.nsteps = nsteps - done;
     r.fresh = fresh;
-    r.a = (pass_arg){ps, ps->has_fluid, 1};
+    r.a = (pass_arg){ps, ps->fluid_mode, 1};
     atomic_init(&r.count, 0);
     atomic_init(&r.sense, 0);
     granula__parallel_for(ctx, T, 1, region_fn, &r);
@@ -574,7 +610,7 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
     int st = granula__prepare(ps, fn, 1, 0);
     if (st) return st;
     const int c = ps->cur, n = c ^ 1;
-    pass_arg a = {ps, ps->has_fluid, 1};
+    pass_arg a = {ps, ps->fluid_mode, 1};
     double t0 = granula__now();
     for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time + ps->dt, ps->wall[w].pcur);
     reset_workers(ps);
@@ -616,6 +652,7 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
     ps->cur = n;
     ps->rbuf = n;
     ps->contacts_valid = 1;
+    ps->ffluid_stale = 1;
     ps->time += ps->dt;
     ps->step++;
   }

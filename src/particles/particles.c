@@ -61,6 +61,7 @@ static int slot_arrays(granula_particles *ps, gr_arr *a) {
     A(ps->dragc, sizeof(double));
     A(ps->dragu, 3 * sizeof(double));
     A(ps->ffluid, 3 * sizeof(double));
+    A(ps->dragk, 2 * sizeof(double));
   }
 #undef A
   return k;
@@ -95,34 +96,48 @@ int granula__ps_grow_local(granula_particles *ps, int64_t need) { return granula
 /* Allocate the optional fluid-force arrays (zeroed). */
 static int ensure_fluid(granula_particles *ps) {
   if (ps->has_fluid) return GRANULA_OK;
-  int64_t cap = ps->cap_all > 0 ? ps->cap_all : 64;
-  double *a = granula__calloc(ps->ctx, (size_t)cap, 3 * sizeof(double));
-  double *b = granula__calloc(ps->ctx, (size_t)cap, sizeof(double));
-  double *c = granula__calloc(ps->ctx, (size_t)cap, 3 * sizeof(double));
-  double *d = granula__calloc(ps->ctx, (size_t)cap, 3 * sizeof(double));
-  if (!a || !b || !c || !d) {
-    granula__free(ps->ctx, a);
-    granula__free(ps->ctx, b);
-    granula__free(ps->ctx, c);
-    granula__free(ps->ctx, d);
-    return GRANULA_E_NOMEM;
-  }
   if (ps->cap_all == 0) {
     /* keep capacities consistent: the other arrays do not exist yet */
-    granula__free(ps->ctx, a);
-    granula__free(ps->ctx, b);
-    granula__free(ps->ctx, c);
-    granula__free(ps->ctx, d);
     int st = granula__ps_grow_all(ps, 1);
     if (st) return st;
-    return ensure_fluid(ps);
   }
-  ps->fext = a;
-  ps->dragc = b;
-  ps->dragu = c;
-  ps->ffluid = d;
+  size_t cap = (size_t)ps->cap_all;
+  double **arr[5] = {&ps->fext, &ps->dragc, &ps->dragu, &ps->ffluid, &ps->dragk};
+  const size_t el[5] = {3 * sizeof(double), sizeof(double), 3 * sizeof(double), 3 * sizeof(double), 2 * sizeof(double)};
+  double *q[5];
+  for (int i = 0; i < 5; i++) {
+    q[i] = granula__calloc(ps->ctx, cap, el[i]);
+    if (!q[i]) {
+      for (int k = 0; k < i; k++) granula__free(ps->ctx, q[k]);
+      return GRANULA_E_NOMEM;
+    }
+  }
+  for (int i = 0; i < 5; i++) *arr[i] = q[i];
   ps->has_fluid = 1;
+  ps->ffluid_stale = 0;
+  ps->drag_valid = 0;
   return GRANULA_OK;
+}
+
+void granula__ps_fluid_force(const granula_particles *ps, int64_t s, double out[3]) {
+  if (!ps->has_fluid) {
+    out[0] = out[1] = out[2] = 0.0;
+  } else if (ps->ffluid_stale) {
+    const double *v = ps->v[ps->cur] + 3 * s;
+    for (int d = 0; d < 3; d++) out[d] = ps->fext[3 * s + d] + ps->dragc[s] * (ps->dragu[3 * s + d] - v[d]);
+  } else {
+    memcpy(out, ps->ffluid + 3 * s, 3 * sizeof(double));
+  }
+}
+
+void granula__ps_fluid_freeze(granula_particles *ps) {
+  if (!ps->has_fluid || !ps->ffluid_stale) return;
+  for (int64_t s = 0; s < ps->nlocal; s++) {
+    double f[3];
+    granula__ps_fluid_force(ps, s, f);
+    memcpy(ps->ffluid + 3 * s, f, sizeof f);
+  }
+  ps->ffluid_stale = 0;
 }
 
 /* Permute local slots: new slot s holds old slot perm[s].  scratch must hold
@@ -328,6 +343,7 @@ void granula__ps_set_mass(granula_particles *ps, int64_t s) {
   ps->mass[s] = m;
   ps->inv_mass[s] = ps->fixed[s] ? 0.0 : 1.0 / m;
   ps->inv_inertia[s] = ps->fixed[s] ? 0.0 : 1.0 / (0.4 * m * r * r);
+  ps->drag_valid = 0; /* the drag factors depend on 1/m */
 }
 
 int granula_particles_add(granula_particles *ps, size_t n, const double *pos, const double *vel, const double *radius,
@@ -382,7 +398,7 @@ int granula_particles_add(granula_particles *ps, size_t n, const double *pos, co
     for (int d = 0; d < 3; d++) ps->xbuild[3 * s + d] = pos[3 * i + d];
     if (ps->has_fluid) {
       for (int d = 0; d < 3; d++) ps->fext[3 * s + d] = ps->dragu[3 * s + d] = ps->ffluid[3 * s + d] = 0.0;
-      ps->dragc[s] = 0.0;
+      ps->dragc[s] = ps->dragk[2 * s] = ps->dragk[2 * s + 1] = 0.0;
     }
     granula__ps_set_mass(ps, s);
     if (ids_out) ids_out[i] = ps->id[s];
@@ -440,6 +456,7 @@ int granula_particles_set_fixed(granula_particles *ps, size_t n, const int64_t *
   for (size_t i = 0; i < n; i++)
     if (slot_of(ps, ids[i]) < 0)
       return granula__error(ps->ctx, GRANULA_E_NOTFOUND, "%s: id %lld (entry %zu) is not a live particle", fn, (long long)ids[i], i);
+  granula__ps_fluid_freeze(ps); /* fixing zeroes velocities */
   for (size_t i = 0; i < n; i++) {
     int64_t s = slot_of(ps, ids[i]);
     ps->fixed[s] = fixed ? 1 : 0;
@@ -533,7 +550,7 @@ int granula_particles_get(const granula_particles *ps, int field, int64_t first,
         for (int d = 0; d < 3; d++) o[d] = ps->has_fluid ? ps->dragu[3 * s + d] : 0.0;
         break;
       case GRANULA_P_FLUID_FORCE:
-        for (int d = 0; d < 3; d++) o[d] = ps->has_fluid ? ps->ffluid[3 * s + d] : 0.0;
+        granula__ps_fluid_force(ps, s, o);
         break;
       case GRANULA_P_DRAG_COEFF: o[0] = ps->has_fluid ? ps->dragc[s] : 0.0; break;
       default: break;
@@ -580,6 +597,9 @@ int granula_particles_set(granula_particles *ps, int field, int64_t first, int64
     st = granula__extract_history(ps, fn);
     if (st) return st;
   }
+  if (field == GRANULA_P_VELOCITY || field == GRANULA_P_EXTERNAL_FORCE || field == GRANULA_P_DRAG_COEFF ||
+      field == GRANULA_P_DRAG_VELOCITY)
+    granula__ps_fluid_freeze(ps); /* GRANULA_P_FLUID_FORCE stays that of the last step */
   int c = ps->cur;
   for (int64_t r = 0; r < count; r++) {
     int64_t s = ps->slot_of_id[ps->rank_id[first + r]];
@@ -608,6 +628,7 @@ int granula_particles_set(granula_particles *ps, int field, int64_t first, int64
       default: break;
     }
   }
+  if (field == GRANULA_P_DRAG_COEFF || field == GRANULA_P_EXTERNAL_FORCE) ps->drag_valid = 0;
   if (geometry) ps->committed = 0;
   ps->forces_valid = 0; /* F depends on positions, velocities (damping) and F_ext */
   return GRANULA_OK;

@@ -146,7 +146,20 @@ struct granula_particles {
   double *fext;     /* 3 */
   double *dragc;    /* 1 */
   double *dragu;    /* 3 */
-  double *ffluid;   /* 3 */
+  /* F_ext + c (u - v) of the last step, 3 per slot: not written by the
+   * steps; while ffluid_stale is set it equals the same expression over the
+   * current fields, and it is filled (granula__ps_fluid_freeze) before the
+   * host changes v, c, u or F_ext */
+  double *ffluid;
+  int ffluid_stale;
+  /* derived drag factors of one half kick, 2 per slot: om = 1 - e^-x and
+   * kf = (dt/2) phi(x) / m with x = c dt / (2 m), phi(x) = (1 - e^-x) / x.
+   * Recomputed at step entry when drag_valid is 0 (a change of c, F_ext,
+   * mass or fixed flag clears it) or dt changed; never stored. */
+  double *dragk;
+  int drag_valid;
+  double drag_dt;
+  int fluid_mode; /* 0: no fluid force, 1: F_ext only, 2: drag (+ F_ext) */
 
   /* ghosts */
   int64_t *ghost_src;  /* local slot of the source, per ghost (cap ghost) */
@@ -221,6 +234,10 @@ int granula__ps_grow_local(granula_particles *ps, int64_t need);
 int granula__ps_grow_all(granula_particles *ps, int64_t need);
 int granula__grow(granula_ctx *ctx, void **p, int64_t *cap, int64_t need, size_t elsize);
 int granula__ps_commit(granula_particles *ps, const char *fn);
+/* The fluid force F_ext + c (u - v) of slot s at the end of the last step. */
+void granula__ps_fluid_force(const granula_particles *ps, int64_t s, double out[3]);
+/* Store the fluid forces of the last step before v, c, u or F_ext change. */
+void granula__ps_fluid_freeze(granula_particles *ps);
 void granula__ps_invalidate(granula_particles *ps);
 double granula__now(void);
 
