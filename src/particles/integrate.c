@@ -588,6 +588,16 @@ static int integrate_threads(granula_particles *ps, int64_t nsteps, const char *
   return GRANULA_OK;
 }
 
+/* A pass of the one-region-per-step loop: on the pool, or on the calling
+ * thread when the scene is too small to pay for the hand-offs (the results
+ * do not depend on it). */
+static void pass(granula_ctx *ctx, int serial, int64_t n, int64_t grain, granula__range_fn fn, void *arg) {
+  if (serial)
+    fn(arg, 0, n, 0);
+  else
+    granula__parallel_for(ctx, n, grain, fn, arg);
+}
+
 static void probe_fn(void *arg, int64_t b, int64_t e, int worker) {
   (void)worker;
   if (e - b == 1) atomic_fetch_add((atomic_int *)arg, 1);
@@ -597,7 +607,9 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
   static const char *fn = "granula_particles_step";
   granula_ctx *ctx = ps->ctx;
   int T = nthreads_capped(ctx);
-  if (T > 1 && ps->nlocal >= 1024 * (int64_t)T) { /* small scenes: the plain loop is cheaper */
+  /* small scenes: the plain loop on the calling thread is cheaper */
+  const int serial = T > 1 && ps->nlocal < 1024 * (int64_t)T;
+  if (T > 1 && !serial) {
     /* the region needs exactly one chunk per worker (the pool may have
      * started fewer threads than asked for) */
     atomic_int chunks;
@@ -614,7 +626,7 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
     double t0 = granula__now();
     for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time + ps->dt, ps->wall[w].pcur);
     reset_workers(ps);
-    granula__parallel_for(ctx, ps->nlocal, 256, drift_fn, &a);
+    pass(ctx, serial, ps->nlocal, 256, drift_fn, &a);
     if (max_disp(ps) + wall_disp(ps) > 0.5 * ps->skin) {
       ps->t_integ += granula__now() - t0;
       st = granula__neighbor_rebuild(ps, fn);
@@ -623,7 +635,7 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
       t0 = granula__now();
       for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time + ps->dt, ps->wall[w].pcur);
       reset_workers(ps);
-      granula__parallel_for(ctx, ps->nlocal, 256, drift_fn, &a);
+      pass(ctx, serial, ps->nlocal, 256, drift_fn, &a);
       if (max_disp(ps) + wall_disp(ps) > 0.5 * ps->skin)
         return granula__error(ctx, GRANULA_E_UNSTABLE,
                               "%s: a particle or wall moves more than half the neighbour skin (%g m) in one step, or its state is not finite, at step %lld "
@@ -638,10 +650,10 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
       memset(ps->rflag, 0, (size_t)ps->npairs + 1);
       ps->rflag_dirty = 0;
     }
-    granula__parallel_for(ctx, ps->ntasks, 1, force_fn, &a);
+    pass(ctx, serial, ps->ntasks, 1, force_fn, &a);
     double t2 = granula__now();
     ps->t_force += t2 - t1;
-    granula__parallel_for(ctx, ps->nlocal, 256, gather_fn, &a);
+    pass(ctx, serial, ps->nlocal, 256, gather_fn, &a);
     ps->t_integ += granula__now() - t2;
     int bad = find_bad(ps);
     if (bad >= 0) {
