@@ -61,6 +61,8 @@ int granula__ps_commit(granula_particles *ps, const char *fn) {
     if (kr > 0 && p->eta > 0) roll = 1;
     if (p->zn > 0 || p->zt > 0) damp = 1;
   }
+  if (damp && granula__ps_ensure_pred(ps))
+    return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the damping kernels' predicted velocities", fn);
   ps->use_rolling = roll;
   ps->use_damping = damp;
   ps->kernel = ps->law == GRANULA_CONTACT_LINEAR ? granula__linear_kernel(roll, damp) : granula__hertz_kernel(roll, damp);
@@ -83,6 +85,7 @@ typedef struct {
   granula_particles *ps;
   int fluid;
   int mode; /* gather: 0 = forces only into buffer cur, 1 = kick into cur^1 */
+  int wext; /* the external work changes (fluid forces or moving walls) */
 } pass_arg;
 
 #if defined(__GNUC__)
@@ -157,6 +160,7 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
   double *restrict wextn = ps->wext[n];
   const double dt = ps->dt, h = 0.5 * dt;
   double md = wk->maxdisp2;
+  int64_t bx = wk->bad_x;
   for (int64_t s = b; s < e; s++) {
     double vv[3] = {vc[3 * s], vc[3 * s + 1], vc[3 * s + 2]};
     double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, FLUID ? fext + 3 * s : NULL, FLUID ? dk + 2 * s : NULL,
@@ -184,8 +188,12 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
     const double d0 = x0 - xb[3 * s], d1 = x1 - xb[3 * s + 1], d2 = x2 - xb[3 * s + 2];
     const double d2s = d0 * d0 + d1 * d1 + d2 * d2;
     md = d2s > md ? d2s : md;
+    /* a NaN position, checked here where it is in registers (an infinite
+     * one makes d2s infinite: the skin check stops the step) */
+    if (d2s != d2s && bx < 0) bx = s;
   }
   wk->maxdisp2 = md;
+  wk->bad_x = bx;
 }
 
 static void drift_fn(void *arg, int64_t b, int64_t e, int worker) {
@@ -211,7 +219,8 @@ static void drift_fn(void *arg, int64_t b, int64_t e, int worker) {
 /* Total force and torque of each owned particle: own pairs (in registers in
  * the kernel) + reactions gathered over the reverse list in ascending pair
  * order + gravity + external force; then the closing half kick. */
-GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, const int FLUID, const int KICK) {
+GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, const int FLUID, const int KICK,
+                            const int wext) {
   const int c = ps->cur, n = c ^ 1;
   const int o = KICK ? n : c; /* buffer holding this evaluation */
   unsigned char *restrict rfl = ps->rflag;
@@ -221,7 +230,6 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
   const double *restrict mass = ps->mass, *restrict im = ps->inv_mass, *restrict ii = ps->inv_inertia;
   double *restrict F = ps->f[o], *restrict T = ps->t[o];
   double *restrict vn = ps->v[n], *restrict wn = ps->w[n];
-  const double *restrict xn = ps->x[n];
   const double gx = ps->g[0], gy = ps->g[1], gz = ps->g[2];
   const double h = 0.5 * ps->dt;
   const double *restrict dissc = ps->diss[c];
@@ -278,19 +286,26 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     wn[3 * s + 1] = w1;
     wn[3 * s + 2] = w2;
     dissn[s] = dissc[s] + o8[6];
-    if (FLUID) {
+    if (FLUID)
       wextn[s] += work + o8[7];
-    } else {
+    else if (wext)
       wextn[s] = wextc[s] + o8[7];
-    }
     /* non-finite state: the sum is NaN if any term is NaN or infinite */
-    const double chk = vv[0] + vv[1] + vv[2] + w0 + w1 + w2 + xn[4 * s] + xn[4 * s + 1] + xn[4 * s + 2];
+    const double chk = vv[0] + vv[1] + vv[2] + w0 + w1 + w2;
     if (chk - chk != 0 && wk->bad_slot < 0) {
       wk->bad_slot = s;
       wk->bad_kind = 2;
       wk->bad_other = -1;
       wk->bad_value = chk;
     }
+  }
+  /* the first NaN position of the range (drift), if before the first bad
+   * velocity: the same offender as one check of x, v and w per slot */
+  if (KICK && wk->bad_x >= 0 && (wk->bad_slot < 0 || (wk->bad_kind == 2 && wk->bad_x < wk->bad_slot))) {
+    wk->bad_slot = wk->bad_x;
+    wk->bad_kind = 2;
+    wk->bad_other = -1;
+    wk->bad_value = NAN;
   }
 }
 
@@ -299,16 +314,16 @@ static void gather_fn(void *arg, int64_t b, int64_t e, int worker) {
   gr_worker *wk = &a->ps->workers[worker];
   if (a->mode == 0) {
     if (a->fluid)
-      gather_range(a->ps, b, e, wk, 1, 0); /* F_ext enters F; the drag does not */
+      gather_range(a->ps, b, e, wk, 1, 0, 1); /* F_ext enters F; the drag does not */
     else
-      gather_range(a->ps, b, e, wk, 0, 0);
+      gather_range(a->ps, b, e, wk, 0, 0, 1);
   } else {
     if (a->fluid == 2)
-      gather_range(a->ps, b, e, wk, 2, 1);
+      gather_range(a->ps, b, e, wk, 2, 1, 1);
     else if (a->fluid == 1)
-      gather_range(a->ps, b, e, wk, 1, 1);
+      gather_range(a->ps, b, e, wk, 1, 1, 1);
     else
-      gather_range(a->ps, b, e, wk, 0, 1);
+      gather_range(a->ps, b, e, wk, 0, 1, a->wext);
   }
 }
 
@@ -323,6 +338,7 @@ static void reset_workers(granula_particles *ps) {
     ps->workers[i].maxdisp2 = 0;
     ps->workers[i].bad_slot = -1;
     ps->workers[i].bad_kind = 0;
+    ps->workers[i].bad_x = -1;
   }
 }
 
@@ -359,12 +375,14 @@ static void setup_forces(granula_particles *ps, int forces) {
   memcpy(ps->x[n], ps->x[c], (size_t)ps->nlocal * 4 * sizeof(double));
   memcpy(ps->v[n], ps->v[c], (size_t)ps->nlocal * 3 * sizeof(double));
   memcpy(ps->w[n], ps->w[c], (size_t)ps->nlocal * 3 * sizeof(double));
-  memcpy(ps->vp, ps->v[c], (size_t)ps->nlocal * 3 * sizeof(double));
-  memcpy(ps->wp, ps->w[c], (size_t)ps->nlocal * 3 * sizeof(double));
+  if (ps->use_damping) {
+    memcpy(ps->vp, ps->v[c], (size_t)ps->nlocal * 3 * sizeof(double));
+    memcpy(ps->wp, ps->w[c], (size_t)ps->nlocal * 3 * sizeof(double));
+  }
   granula__ghost_forward(ps, n);
   for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time, ps->wall[w].pcur);
   ps->kdt = 0.0;
-  pass_arg a = {ps, ps->fluid_mode, 0};
+  pass_arg a = {ps, ps->fluid_mode, 0, 1};
   reset_workers(ps);
   granula__parallel_for(ps->ctx, ps->ntasks, 1, force_fn, &a);
   ps->contacts_valid = 1;
@@ -378,6 +396,22 @@ static void setup_forces(granula_particles *ps, int forces) {
 }
 
 static int unstable_message(granula_particles *ps, const char *fn, int bad);
+
+/* Whether the steps about to run change the external work (fluid forces or
+ * a moving wall).  If not, the step leaves wext untouched: it makes both
+ * buffers equal once (wext_synced) and then skips the array. */
+static int wext_changes(granula_particles *ps) {
+  int moving = ps->fluid_mode != 0;
+  for (int w = 0; w < ps->nwall && !moving; w++)
+    moving = ps->wall[w].active && (ps->wall[w].v[0] != 0 || ps->wall[w].v[1] != 0 || ps->wall[w].v[2] != 0);
+  if (moving) {
+    ps->wext_synced = 0;
+  } else if (!ps->wext_synced) {
+    memcpy(ps->wext[ps->cur ^ 1], ps->wext[ps->cur], (size_t)ps->nlocal * sizeof(double));
+    ps->wext_synced = 1;
+  }
+  return moving;
+}
 
 static int nthreads_capped(granula_ctx *ctx) {
   int t = granula__threads(ctx);
@@ -567,7 +601,7 @@ static int integrate_threads(granula_particles *ps, int64_t nsteps, const char *
     r.T = T;
     r.nsteps = nsteps - done;
     r.fresh = fresh;
-    r.a = (pass_arg){ps, ps->fluid_mode, 1};
+    r.a = (pass_arg){ps, ps->fluid_mode, 1, wext_changes(ps)};
     atomic_init(&r.count, 0);
     atomic_init(&r.sense, 0);
     granula__parallel_for(ctx, T, 1, region_fn, &r);
@@ -622,7 +656,7 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
     int st = granula__prepare(ps, fn, 1, 0);
     if (st) return st;
     const int c = ps->cur, n = c ^ 1;
-    pass_arg a = {ps, ps->fluid_mode, 1};
+    pass_arg a = {ps, ps->fluid_mode, 1, wext_changes(ps)};
     double t0 = granula__now();
     for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time + ps->dt, ps->wall[w].pcur);
     reset_workers(ps);

@@ -44,8 +44,6 @@ static int slot_arrays(granula_particles *ps, gr_arr *a) {
     A(ps->diss[b], sizeof(double));
     A(ps->wext[b], sizeof(double));
   }
-  A(ps->vp, 3 * sizeof(double));
-  A(ps->wp, 3 * sizeof(double));
   A(ps->mass, sizeof(double));
   A(ps->inv_mass, sizeof(double));
   A(ps->inv_inertia, sizeof(double));
@@ -56,6 +54,10 @@ static int slot_arrays(granula_particles *ps, gr_arr *a) {
   A(ps->own, 8 * sizeof(double));
   A(ps->ncontact, sizeof(int));
   A(ps->rank_id, sizeof(int64_t));
+  if (ps->has_pred) {
+    A(ps->vp, 3 * sizeof(double));
+    A(ps->wp, 3 * sizeof(double));
+  }
   if (ps->has_fluid) {
     A(ps->fext, 3 * sizeof(double));
     A(ps->dragc, sizeof(double));
@@ -116,6 +118,25 @@ static int ensure_fluid(granula_particles *ps) {
   ps->has_fluid = 1;
   ps->ffluid_stale = 0;
   ps->drag_valid = 0;
+  return GRANULA_OK;
+}
+
+int granula__ps_ensure_pred(granula_particles *ps) {
+  if (ps->has_pred) return GRANULA_OK;
+  if (ps->cap_all == 0) {
+    int st = granula__ps_grow_all(ps, 1);
+    if (st) return st;
+  }
+  double *a = granula__calloc(ps->ctx, (size_t)ps->cap_all, 3 * sizeof(double));
+  double *b = granula__calloc(ps->ctx, (size_t)ps->cap_all, 3 * sizeof(double));
+  if (!a || !b) {
+    granula__free(ps->ctx, a);
+    granula__free(ps->ctx, b);
+    return GRANULA_E_NOMEM;
+  }
+  ps->vp = a;
+  ps->wp = b;
+  ps->has_pred = 1;
   return GRANULA_OK;
 }
 

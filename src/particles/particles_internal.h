@@ -69,6 +69,7 @@ typedef struct {
   int bad_kind;          /* 0 none, 1 overlap, 2 NaN */
   double bad_value;
   int64_t bad_other;     /* partner slot, or -1 - wall */
+  int64_t bad_x;         /* drift: first slot of the range with a non-finite position, -1 if none */
   char pad[64];
 } gr_worker;
 
@@ -128,8 +129,11 @@ struct granula_particles {
   double *f[2];   /* 3 (cap_local) */
   double *t[2];   /* 3 (cap_local) */
   double *diss[2]; /* 1 cumulative dissipated energy (cap_local) */
-  double *vp, *wp;  /* 3+3, velocities predicted at the force time (damping kernels only) */
+  double *vp, *wp;  /* 3+3, velocities predicted at the force time (allocated when a damping
+                       kernel is first committed: has_pred) */
+  int has_pred;
   double *wext[2]; /* 1 cumulative external work (cap_local) */
+  int wext_synced; /* wext[0] == wext[1]: steps without external work need not write it */
   /* static-ish per slot */
   double *mass;     /* cap_all */
   double *inv_mass; /* cap_all, 0 for fixed */
@@ -238,6 +242,8 @@ int granula__ps_commit(granula_particles *ps, const char *fn);
 void granula__ps_fluid_force(const granula_particles *ps, int64_t s, double out[3]);
 /* Store the fluid forces of the last step before v, c, u or F_ext change. */
 void granula__ps_fluid_freeze(granula_particles *ps);
+/* Allocate the predicted-velocity arrays of the damping kernels. */
+int granula__ps_ensure_pred(granula_particles *ps);
 void granula__ps_invalidate(granula_particles *ps);
 double granula__now(void);
 
