@@ -643,7 +643,13 @@ int granula_particles_set(granula_particles *ps, int field, int64_t first, int64
         ps->matid[s] = (int)p[0];
         granula__ps_set_mass(ps, s);
         break;
-      case GRANULA_P_EXTERNAL_FORCE: memcpy(ps->fext + 3 * s, p, 3 * sizeof(double)); break;
+      case GRANULA_P_EXTERNAL_FORCE:
+        /* the stored total force changes by the change of F_ext only: no
+         * re-evaluation of the contacts (a coupler sets it every exchange) */
+        if (ps->forces_valid)
+          for (int d = 0; d < 3; d++) ps->f[c][3 * s + d] += p[d] - ps->fext[3 * s + d];
+        memcpy(ps->fext + 3 * s, p, 3 * sizeof(double));
+        break;
       case GRANULA_P_DRAG_VELOCITY: memcpy(ps->dragu + 3 * s, p, 3 * sizeof(double)); break;
       case GRANULA_P_DRAG_COEFF: ps->dragc[s] = p[0]; break;
       default: break;
@@ -651,7 +657,10 @@ int granula_particles_set(granula_particles *ps, int field, int64_t first, int64
   }
   if (field == GRANULA_P_DRAG_COEFF || field == GRANULA_P_EXTERNAL_FORCE) ps->drag_valid = 0;
   if (geometry) ps->committed = 0;
-  ps->forces_valid = 0; /* F depends on positions, velocities (damping) and F_ext */
+  /* F depends on positions and velocities (damping); F_ext was added above,
+   * the drag fields do not enter F */
+  if (field != GRANULA_P_EXTERNAL_FORCE && field != GRANULA_P_DRAG_COEFF && field != GRANULA_P_DRAG_VELOCITY)
+    ps->forces_valid = 0;
   return GRANULA_OK;
 }
 
