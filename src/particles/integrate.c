@@ -61,6 +61,8 @@ int granula__ps_commit(granula_particles *ps, const char *fn) {
     if (kr > 0 && p->eta > 0) roll = 1;
     if (p->zn > 0 || p->zt > 0) damp = 1;
   }
+  if (damp && granula__ps_ensure_pred(ps))
+    return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the damping kernels' predicted velocities", fn);
   ps->use_rolling = roll;
   ps->use_damping = damp;
   ps->kernel = ps->law == GRANULA_CONTACT_LINEAR ? granula__linear_kernel(roll, damp) : granula__hertz_kernel(roll, damp);
@@ -83,6 +85,7 @@ typedef struct {
   granula_particles *ps;
   int fluid;
   int mode; /* gather: 0 = forces only into buffer cur, 1 = kick into cur^1 */
+  int wext; /* the external work changes (fluid forces or moving walls) */
 } pass_arg;
 
 #if defined(__GNUC__)
@@ -92,31 +95,57 @@ typedef struct {
 #endif
 
 /* Half kick of velocity by dt/2 with force F (incl. gravity and F_ext),
- * plus the exact drag relaxation toward u with coefficient c:
- *   v <- v + (1 - e^-x)(u - v) + (dt/2) phi(x) F / m,  x = c dt / (2m),
- *   phi(x) = (1 - e^-x)/x.
- * Returns the work of F_ext and drag in this half kick. */
-GR_INLINE double half_kick(double *restrict vv, const double *restrict F, double h, double im, int fluid, const double *fext,
-                           double c, const double *u) {
-  if (!fluid) {
+ * FLUID = 2: plus the exact drag relaxation toward u with coefficient c:
+ *   v <- v + om (u - v) + kf F,  om = 1 - e^-x,  kf = (dt/2) phi(x) / m,
+ *   x = c dt / (2m),  phi(x) = (1 - e^-x)/x  (om, kf cached per slot).
+ * Returns the work of F_ext and drag in this half kick (FLUID = 1: F_ext only). */
+GR_INLINE double half_kick(double *restrict vv, const double *restrict F, double h, double im, const int FLUID,
+                           const double *restrict fext, const double *restrict dk, const double *restrict u, double m) {
+  if (FLUID == 0) {
     vv[0] += h * im * F[0];
     vv[1] += h * im * F[1];
     vv[2] += h * im * F[2];
     return 0.0;
   }
-  double xx = c * h * im;
-  double om = -expm1(-xx);
-  double phi = xx > 1e-300 ? om / xx : 1.0;
-  double v0[3] = {vv[0], vv[1], vv[2]};
-  for (int d = 0; d < 3; d++) vv[d] = v0[d] + om * (u[d] - v0[d]) + h * im * phi * F[d];
-  /* kinetic-energy change m dv.v_mid minus the share of contacts and gravity */
-  double m = im > 0 ? 1.0 / im : 0.0, work = 0.0;
-  if (im > 0)
+  const double v0[3] = {vv[0], vv[1], vv[2]};
+  if (FLUID == 1) {
+    double work = 0.0;
     for (int d = 0; d < 3; d++) {
-      double vm = 0.5 * (v0[d] + vv[d]);
-      work += (m * (vv[d] - v0[d]) - h * (F[d] - fext[d])) * vm;
+      vv[d] = v0[d] + h * im * F[d];
+      work += h * fext[d] * (0.5 * (v0[d] + vv[d]));
     }
+    return work;
+  }
+  const double om = dk[0], kf = dk[1];
+  for (int d = 0; d < 3; d++) vv[d] = v0[d] + om * (u[d] - v0[d]) + kf * F[d];
+  /* kinetic-energy change m dv.v_mid minus the share of contacts and gravity
+   * (fixed particles: v = 0, so nothing) */
+  double work = 0.0;
+  for (int d = 0; d < 3; d++) {
+    const double vm = 0.5 * (v0[d] + vv[d]);
+    work += (m * (vv[d] - v0[d]) - h * (F[d] - fext[d])) * vm;
+  }
   return work;
+}
+
+/* The drag factors om, kf of every slot for the current dt, and the scene's
+ * fluid mode (0 when no particle has drag or an external force: the plain
+ * kick).  Runs once after the host changes c, F_ext, masses or dt. */
+static void drag_update(granula_particles *ps) {
+  const double h = 0.5 * ps->dt;
+  int anyc = 0, anyf = 0;
+  for (int64_t s = 0; s < ps->nlocal; s++) {
+    const double im = ps->inv_mass[s], xx = ps->dragc[s] * h * im;
+    const double om = -expm1(-xx);
+    const double phi = xx > 1e-300 ? om / xx : 1.0;
+    ps->dragk[2 * s] = om;
+    ps->dragk[2 * s + 1] = h * im * phi;
+    anyc |= om != 0.0;
+    anyf |= ps->fext[3 * s] != 0.0 || ps->fext[3 * s + 1] != 0.0 || ps->fext[3 * s + 2] != 0.0;
+  }
+  ps->fluid_mode = anyc ? 2 : anyf ? 1 : 0;
+  ps->drag_valid = 1;
+  ps->drag_dt = ps->dt;
 }
 
 GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, const int FLUID, const int PRED) {
@@ -125,14 +154,17 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
   const double *restrict fc = ps->f[c], *restrict tc = ps->t[c];
   double *restrict xn = ps->x[n], *restrict vn = ps->v[n], *restrict wn = ps->w[n];
   const double *restrict im = ps->inv_mass, *restrict ii = ps->inv_inertia, *restrict xb = ps->xbuild;
+  const double *restrict mass = ps->mass;
+  const double *restrict fext = ps->fext, *restrict dk = ps->dragk, *restrict du = ps->dragu;
   const double *restrict wextc = ps->wext[c];
   double *restrict wextn = ps->wext[n];
   const double dt = ps->dt, h = 0.5 * dt;
   double md = wk->maxdisp2;
+  int64_t bx = wk->bad_x;
   for (int64_t s = b; s < e; s++) {
     double vv[3] = {vc[3 * s], vc[3 * s + 1], vc[3 * s + 2]};
-    double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, FLUID ? ps->fext + 3 * s : NULL, FLUID ? ps->dragc[s] : 0.0,
-                            FLUID ? ps->dragu + 3 * s : NULL);
+    double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, FLUID ? fext + 3 * s : NULL, FLUID ? dk + 2 * s : NULL,
+                            FLUID ? du + 3 * s : NULL, FLUID == 2 ? mass[s] : 0.0);
     if (FLUID) wextn[s] = wextc[s] + work;
     vn[3 * s] = vv[0];
     vn[3 * s + 1] = vv[1];
@@ -156,20 +188,28 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
     const double d0 = x0 - xb[3 * s], d1 = x1 - xb[3 * s + 1], d2 = x2 - xb[3 * s + 2];
     const double d2s = d0 * d0 + d1 * d1 + d2 * d2;
     md = d2s > md ? d2s : md;
+    /* a NaN position, checked here where it is in registers (an infinite
+     * one makes d2s infinite: the skin check stops the step) */
+    if (d2s != d2s && bx < 0) bx = s;
   }
   wk->maxdisp2 = md;
+  wk->bad_x = bx;
 }
 
 static void drift_fn(void *arg, int64_t b, int64_t e, int worker) {
   pass_arg *a = arg;
   gr_worker *wk = &a->ps->workers[worker];
   if (a->ps->use_damping) {
-    if (a->fluid)
+    if (a->fluid == 2)
+      drift_range(a->ps, b, e, wk, 2, 1);
+    else if (a->fluid == 1)
       drift_range(a->ps, b, e, wk, 1, 1);
     else
       drift_range(a->ps, b, e, wk, 0, 1);
   } else {
-    if (a->fluid)
+    if (a->fluid == 2)
+      drift_range(a->ps, b, e, wk, 2, 0);
+    else if (a->fluid == 1)
       drift_range(a->ps, b, e, wk, 1, 0);
     else
       drift_range(a->ps, b, e, wk, 0, 0);
@@ -179,7 +219,8 @@ static void drift_fn(void *arg, int64_t b, int64_t e, int worker) {
 /* Total force and torque of each owned particle: own pairs (in registers in
  * the kernel) + reactions gathered over the reverse list in ascending pair
  * order + gravity + external force; then the closing half kick. */
-GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, const int FLUID, const int KICK) {
+GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, const int FLUID, const int KICK,
+                            const int wext) {
   const int c = ps->cur, n = c ^ 1;
   const int o = KICK ? n : c; /* buffer holding this evaluation */
   unsigned char *restrict rfl = ps->rflag;
@@ -189,12 +230,12 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
   const double *restrict mass = ps->mass, *restrict im = ps->inv_mass, *restrict ii = ps->inv_inertia;
   double *restrict F = ps->f[o], *restrict T = ps->t[o];
   double *restrict vn = ps->v[n], *restrict wn = ps->w[n];
-  const double *restrict xn = ps->x[n];
   const double gx = ps->g[0], gy = ps->g[1], gz = ps->g[2];
   const double h = 0.5 * ps->dt;
   const double *restrict dissc = ps->diss[c];
   double *restrict dissn = ps->diss[n], *restrict wextn = ps->wext[n];
   const double *restrict wextc = ps->wext[c];
+  const double *restrict fext = ps->fext, *restrict dk = ps->dragk, *restrict du = ps->dragu;
   for (int64_t s = b; s < e; s++) {
 #if defined(__GNUC__)
     /* the reactions of a particle a few ahead: a sparse sequential stream */
@@ -222,9 +263,9 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     fy += m * gy;
     fz += m * gz;
     if (FLUID) {
-      fx += ps->fext[3 * s];
-      fy += ps->fext[3 * s + 1];
-      fz += ps->fext[3 * s + 2];
+      fx += fext[3 * s];
+      fy += fext[3 * s + 1];
+      fz += fext[3 * s + 2];
     }
     F[3 * s] = fx;
     F[3 * s + 1] = fy;
@@ -234,8 +275,8 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     T[3 * s + 2] = tz;
     if (!KICK) continue;
     double vv[3] = {vn[3 * s], vn[3 * s + 1], vn[3 * s + 2]};
-    double work = half_kick(vv, F + 3 * s, h, im[s], FLUID, FLUID ? ps->fext + 3 * s : NULL, FLUID ? ps->dragc[s] : 0.0,
-                            FLUID ? ps->dragu + 3 * s : NULL);
+    double work = half_kick(vv, F + 3 * s, h, im[s], FLUID, FLUID ? fext + 3 * s : NULL, FLUID ? dk + 2 * s : NULL,
+                            FLUID ? du + 3 * s : NULL, m);
     vn[3 * s] = vv[0];
     vn[3 * s + 1] = vv[1];
     vn[3 * s + 2] = vv[2];
@@ -245,21 +286,26 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     wn[3 * s + 1] = w1;
     wn[3 * s + 2] = w2;
     dissn[s] = dissc[s] + o8[6];
-    if (FLUID) {
+    if (FLUID)
       wextn[s] += work + o8[7];
-      const double cc = ps->dragc[s];
-      for (int d = 0; d < 3; d++) ps->ffluid[3 * s + d] = ps->fext[3 * s + d] + cc * (ps->dragu[3 * s + d] - vv[d]);
-    } else {
+    else if (wext)
       wextn[s] = wextc[s] + o8[7];
-    }
     /* non-finite state: the sum is NaN if any term is NaN or infinite */
-    const double chk = vv[0] + vv[1] + vv[2] + w0 + w1 + w2 + xn[4 * s] + xn[4 * s + 1] + xn[4 * s + 2];
+    const double chk = vv[0] + vv[1] + vv[2] + w0 + w1 + w2;
     if (chk - chk != 0 && wk->bad_slot < 0) {
       wk->bad_slot = s;
       wk->bad_kind = 2;
       wk->bad_other = -1;
       wk->bad_value = chk;
     }
+  }
+  /* the first NaN position of the range (drift), if before the first bad
+   * velocity: the same offender as one check of x, v and w per slot */
+  if (KICK && wk->bad_x >= 0 && (wk->bad_slot < 0 || (wk->bad_kind == 2 && wk->bad_x < wk->bad_slot))) {
+    wk->bad_slot = wk->bad_x;
+    wk->bad_kind = 2;
+    wk->bad_other = -1;
+    wk->bad_value = NAN;
   }
 }
 
@@ -268,14 +314,16 @@ static void gather_fn(void *arg, int64_t b, int64_t e, int worker) {
   gr_worker *wk = &a->ps->workers[worker];
   if (a->mode == 0) {
     if (a->fluid)
-      gather_range(a->ps, b, e, wk, 1, 0);
+      gather_range(a->ps, b, e, wk, 1, 0, 1); /* F_ext enters F; the drag does not */
     else
-      gather_range(a->ps, b, e, wk, 0, 0);
+      gather_range(a->ps, b, e, wk, 0, 0, 1);
   } else {
-    if (a->fluid)
-      gather_range(a->ps, b, e, wk, 1, 1);
+    if (a->fluid == 2)
+      gather_range(a->ps, b, e, wk, 2, 1, 1);
+    else if (a->fluid == 1)
+      gather_range(a->ps, b, e, wk, 1, 1, 1);
     else
-      gather_range(a->ps, b, e, wk, 0, 1);
+      gather_range(a->ps, b, e, wk, 0, 1, a->wext);
   }
 }
 
@@ -290,6 +338,7 @@ static void reset_workers(granula_particles *ps) {
     ps->workers[i].maxdisp2 = 0;
     ps->workers[i].bad_slot = -1;
     ps->workers[i].bad_kind = 0;
+    ps->workers[i].bad_x = -1;
   }
 }
 
@@ -326,12 +375,14 @@ static void setup_forces(granula_particles *ps, int forces) {
   memcpy(ps->x[n], ps->x[c], (size_t)ps->nlocal * 4 * sizeof(double));
   memcpy(ps->v[n], ps->v[c], (size_t)ps->nlocal * 3 * sizeof(double));
   memcpy(ps->w[n], ps->w[c], (size_t)ps->nlocal * 3 * sizeof(double));
-  memcpy(ps->vp, ps->v[c], (size_t)ps->nlocal * 3 * sizeof(double));
-  memcpy(ps->wp, ps->w[c], (size_t)ps->nlocal * 3 * sizeof(double));
+  if (ps->use_damping) {
+    memcpy(ps->vp, ps->v[c], (size_t)ps->nlocal * 3 * sizeof(double));
+    memcpy(ps->wp, ps->w[c], (size_t)ps->nlocal * 3 * sizeof(double));
+  }
   granula__ghost_forward(ps, n);
   for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time, ps->wall[w].pcur);
   ps->kdt = 0.0;
-  pass_arg a = {ps, ps->has_fluid, 0};
+  pass_arg a = {ps, ps->fluid_mode, 0, 1};
   reset_workers(ps);
   granula__parallel_for(ps->ctx, ps->ntasks, 1, force_fn, &a);
   ps->contacts_valid = 1;
@@ -345,6 +396,22 @@ static void setup_forces(granula_particles *ps, int forces) {
 }
 
 static int unstable_message(granula_particles *ps, const char *fn, int bad);
+
+/* Whether the steps about to run change the external work (fluid forces or
+ * a moving wall).  If not, the step leaves wext untouched: it makes both
+ * buffers equal once (wext_synced) and then skips the array. */
+static int wext_changes(granula_particles *ps) {
+  int moving = ps->fluid_mode != 0;
+  for (int w = 0; w < ps->nwall && !moving; w++)
+    moving = ps->wall[w].active && (ps->wall[w].v[0] != 0 || ps->wall[w].v[1] != 0 || ps->wall[w].v[2] != 0);
+  if (moving) {
+    ps->wext_synced = 0;
+  } else if (!ps->wext_synced) {
+    memcpy(ps->wext[ps->cur ^ 1], ps->wext[ps->cur], (size_t)ps->nlocal * sizeof(double));
+    ps->wext_synced = 1;
+  }
+  return moving;
+}
 
 static int nthreads_capped(granula_ctx *ctx) {
   int t = granula__threads(ctx);
@@ -364,6 +431,8 @@ int granula__prepare(granula_particles *ps, const char *fn, int check, int conta
     if (st) return st;
   }
   if (ps->ntasks != nthreads_capped(ps->ctx)) granula__partition(ps);
+  if (!ps->has_fluid) ps->fluid_mode = 0;
+  else if (!ps->drag_valid || ps->drag_dt != ps->dt) drag_update(ps);
   if (!ps->forces_valid || (contacts && !ps->contacts_valid)) {
     double t0 = granula__now();
     setup_forces(ps, !ps->forces_valid);
@@ -506,6 +575,7 @@ static void region_fn(void *arg, int64_t b, int64_t e, int worker) {
         ps->cur = nb;
         ps->rbuf = nb;
         ps->contacts_valid = 1;
+        ps->ffluid_stale = 1;
         ps->time += ps->dt;
         ps->step++;
         r->done++;
@@ -531,7 +601,7 @@ static int integrate_threads(granula_particles *ps, int64_t nsteps, const char *
     r.T = T;
     r.nsteps = nsteps - done;
     r.fresh = fresh;
-    r.a = (pass_arg){ps, ps->has_fluid, 1};
+    r.a = (pass_arg){ps, ps->fluid_mode, 1, wext_changes(ps)};
     atomic_init(&r.count, 0);
     atomic_init(&r.sense, 0);
     granula__parallel_for(ctx, T, 1, region_fn, &r);
@@ -552,6 +622,16 @@ static int integrate_threads(granula_particles *ps, int64_t nsteps, const char *
   return GRANULA_OK;
 }
 
+/* A pass of the one-region-per-step loop: on the pool, or on the calling
+ * thread when the scene is too small to pay for the hand-offs (the results
+ * do not depend on it). */
+static void pass(granula_ctx *ctx, int serial, int64_t n, int64_t grain, granula__range_fn fn, void *arg) {
+  if (serial)
+    fn(arg, 0, n, 0);
+  else
+    granula__parallel_for(ctx, n, grain, fn, arg);
+}
+
 static void probe_fn(void *arg, int64_t b, int64_t e, int worker) {
   (void)worker;
   if (e - b == 1) atomic_fetch_add((atomic_int *)arg, 1);
@@ -561,7 +641,9 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
   static const char *fn = "granula_particles_step";
   granula_ctx *ctx = ps->ctx;
   int T = nthreads_capped(ctx);
-  if (T > 1 && ps->nlocal >= 1024 * (int64_t)T) { /* small scenes: the plain loop is cheaper */
+  /* small scenes: the plain loop on the calling thread is cheaper */
+  const int serial = T > 1 && ps->nlocal < 1024 * (int64_t)T;
+  if (T > 1 && !serial) {
     /* the region needs exactly one chunk per worker (the pool may have
      * started fewer threads than asked for) */
     atomic_int chunks;
@@ -574,11 +656,11 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
     int st = granula__prepare(ps, fn, 1, 0);
     if (st) return st;
     const int c = ps->cur, n = c ^ 1;
-    pass_arg a = {ps, ps->has_fluid, 1};
+    pass_arg a = {ps, ps->fluid_mode, 1, wext_changes(ps)};
     double t0 = granula__now();
     for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time + ps->dt, ps->wall[w].pcur);
     reset_workers(ps);
-    granula__parallel_for(ctx, ps->nlocal, 256, drift_fn, &a);
+    pass(ctx, serial, ps->nlocal, 256, drift_fn, &a);
     if (max_disp(ps) + wall_disp(ps) > 0.5 * ps->skin) {
       ps->t_integ += granula__now() - t0;
       st = granula__neighbor_rebuild(ps, fn);
@@ -587,7 +669,7 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
       t0 = granula__now();
       for (int w = 0; w < ps->nwall; w++) granula__wall_point(ps, &ps->wall[w], ps->time + ps->dt, ps->wall[w].pcur);
       reset_workers(ps);
-      granula__parallel_for(ctx, ps->nlocal, 256, drift_fn, &a);
+      pass(ctx, serial, ps->nlocal, 256, drift_fn, &a);
       if (max_disp(ps) + wall_disp(ps) > 0.5 * ps->skin)
         return granula__error(ctx, GRANULA_E_UNSTABLE,
                               "%s: a particle or wall moves more than half the neighbour skin (%g m) in one step, or its state is not finite, at step %lld "
@@ -602,10 +684,10 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
       memset(ps->rflag, 0, (size_t)ps->npairs + 1);
       ps->rflag_dirty = 0;
     }
-    granula__parallel_for(ctx, ps->ntasks, 1, force_fn, &a);
+    pass(ctx, serial, ps->ntasks, 1, force_fn, &a);
     double t2 = granula__now();
     ps->t_force += t2 - t1;
-    granula__parallel_for(ctx, ps->nlocal, 256, gather_fn, &a);
+    pass(ctx, serial, ps->nlocal, 256, gather_fn, &a);
     ps->t_integ += granula__now() - t2;
     int bad = find_bad(ps);
     if (bad >= 0) {
@@ -616,6 +698,7 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
     ps->cur = n;
     ps->rbuf = n;
     ps->contacts_valid = 1;
+    ps->ffluid_stale = 1;
     ps->time += ps->dt;
     ps->step++;
   }

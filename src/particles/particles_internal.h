@@ -69,6 +69,7 @@ typedef struct {
   int bad_kind;          /* 0 none, 1 overlap, 2 NaN */
   double bad_value;
   int64_t bad_other;     /* partner slot, or -1 - wall */
+  int64_t bad_x;         /* drift: first slot of the range with a non-finite position, -1 if none */
   char pad[64];
 } gr_worker;
 
@@ -128,8 +129,11 @@ struct granula_particles {
   double *f[2];   /* 3 (cap_local) */
   double *t[2];   /* 3 (cap_local) */
   double *diss[2]; /* 1 cumulative dissipated energy (cap_local) */
-  double *vp, *wp;  /* 3+3, velocities predicted at the force time (damping kernels only) */
+  double *vp, *wp;  /* 3+3, velocities predicted at the force time (allocated when a damping
+                       kernel is first committed: has_pred) */
+  int has_pred;
   double *wext[2]; /* 1 cumulative external work (cap_local) */
+  int wext_synced; /* wext[0] == wext[1]: steps without external work need not write it */
   /* static-ish per slot */
   double *mass;     /* cap_all */
   double *inv_mass; /* cap_all, 0 for fixed */
@@ -146,7 +150,20 @@ struct granula_particles {
   double *fext;     /* 3 */
   double *dragc;    /* 1 */
   double *dragu;    /* 3 */
-  double *ffluid;   /* 3 */
+  /* F_ext + c (u - v) of the last step, 3 per slot: not written by the
+   * steps; while ffluid_stale is set it equals the same expression over the
+   * current fields, and it is filled (granula__ps_fluid_freeze) before the
+   * host changes v, c, u or F_ext */
+  double *ffluid;
+  int ffluid_stale;
+  /* derived drag factors of one half kick, 2 per slot: om = 1 - e^-x and
+   * kf = (dt/2) phi(x) / m with x = c dt / (2 m), phi(x) = (1 - e^-x) / x.
+   * Recomputed at step entry when drag_valid is 0 (a change of c, F_ext,
+   * mass or fixed flag clears it) or dt changed; never stored. */
+  double *dragk;
+  int drag_valid;
+  double drag_dt;
+  int fluid_mode; /* 0: no fluid force, 1: F_ext only, 2: drag (+ F_ext) */
 
   /* ghosts */
   int64_t *ghost_src;  /* local slot of the source, per ghost (cap ghost) */
@@ -221,6 +238,12 @@ int granula__ps_grow_local(granula_particles *ps, int64_t need);
 int granula__ps_grow_all(granula_particles *ps, int64_t need);
 int granula__grow(granula_ctx *ctx, void **p, int64_t *cap, int64_t need, size_t elsize);
 int granula__ps_commit(granula_particles *ps, const char *fn);
+/* The fluid force F_ext + c (u - v) of slot s at the end of the last step. */
+void granula__ps_fluid_force(const granula_particles *ps, int64_t s, double out[3]);
+/* Store the fluid forces of the last step before v, c, u or F_ext change. */
+void granula__ps_fluid_freeze(granula_particles *ps);
+/* Allocate the predicted-velocity arrays of the damping kernels. */
+int granula__ps_ensure_pred(granula_particles *ps);
 void granula__ps_invalidate(granula_particles *ps);
 double granula__now(void);
 
