@@ -184,8 +184,12 @@ static int ps_write(const granula_particles *ps, granula__wstream *w) {
   granula__w_u32(w, (uint32_t)have_r);
   granula__w_i64(w, np);
   granula__w_i64(w, nw);
-  for (int64_t k = 0; k < np && !w->status; k++) granula__w_f64s(w, ps->rreact + 6 * (int64_t)ps->revpos[k], 6);
-  if (nw) granula__w_f64s(w, ps->wreact[c], 3 * (size_t)nw);
+  /* a pair that does not touch has no reaction: its slot is not written by
+   * the kernels (whatever memory held), so zeros go to the stream */
+  static const double z6[6];
+  for (int64_t k = 0; k < np && !w->status; k++)
+    granula__w_f64s(w, ps->touch[c][k] ? ps->rreact + 6 * (int64_t)ps->revpos[k] : z6, 6);
+  for (int64_t k = 0; k < nw && !w->status; k++) granula__w_f64s(w, ps->wtouch[c][k] ? ps->wreact[c] + 3 * k : z6, 3);
   granula__w_end(w);
   return w->status;
 }
