@@ -78,6 +78,15 @@ static int load(const char *path, scene *s) {
     }                                                                            \
   } while (0)
 
+/* The timed steps, a separate function so that callgrind can count only
+ * them: valgrind --tool=callgrind --toggle-collect=bench_steps (with an
+ * AVX2 build: valgrind does not decode AVX-512). */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+int bench_steps(granula_particles *ps, long steps);
+int bench_steps(granula_particles *ps, long steps) { return granula_particles_step(ps, steps); }
+
 typedef struct {
   double ns, cpu_ns, bytes, split[3], pairs, contacts, rebuilds;
 } result;
@@ -122,7 +131,7 @@ static result run(const scene *s, double x_right, int threads, int rolling, long
   free(mats);
   CHECK(granula_particles_step(ps, 1)); /* setup outside the timing */
   double t0 = now(), c0 = cpu();
-  CHECK(granula_particles_step(ps, steps));
+  CHECK(bench_steps(ps, steps));
   double t1 = now(), c1 = cpu();
   result r;
   int64_t n;

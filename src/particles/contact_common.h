@@ -63,6 +63,47 @@
   const int nm = (ps)->nmat_table;                                                             \
   const double dt = (ps)->kdt
 
+/* ---- short vectors for the batched contact laws ----
+ * gr_vd holds GR_VW doubles (4 with AVX, 2 with SSE2, else a plain double).
+ * Only element-wise IEEE operations (+ - * / sqrt) and bitwise selects are
+ * used, and the build does not contract a*b+c into FMA (ISO C mode), so a
+ * lane computes exactly what the scalar code computes: vectorising a law
+ * does not change its results. */
+#if defined(__GNUC__) && defined(__AVX__)
+#include <immintrin.h>
+#define GR_VW 4
+typedef double gr_vd __attribute__((vector_size(32)));
+typedef long long gr_vm __attribute__((vector_size(32)));
+GR_INLINE gr_vd gr_vsqrt(gr_vd a) { return (gr_vd)_mm256_sqrt_pd((__m256d)a); }
+#elif defined(__GNUC__) && defined(__SSE2__)
+#include <emmintrin.h>
+#define GR_VW 2
+typedef double gr_vd __attribute__((vector_size(16)));
+typedef long long gr_vm __attribute__((vector_size(16)));
+GR_INLINE gr_vd gr_vsqrt(gr_vd a) { return (gr_vd)_mm_sqrt_pd((__m128d)a); }
+#else
+#define GR_VW 1
+typedef double gr_vd;
+typedef long long gr_vm;
+GR_INLINE gr_vd gr_vsqrt(gr_vd a) { return sqrt(a); }
+#endif
+#if GR_VW > 1
+/* m ? a : b per lane (m: all ones or all zeros per lane) */
+GR_INLINE gr_vd gr_vsel(gr_vm m, gr_vd a, gr_vd b) { return (gr_vd)((m & (gr_vm)a) | (~m & (gr_vm)b)); }
+#define GR_VLOAD(p) (*(const gr_vd *)(const void *)(p))
+#define GR_VMLOAD(p) (*(const gr_vm *)(const void *)(p))
+#define GR_VSTORE(p, a) (*(gr_vd *)(void *)(p) = (a))
+#define GR_VMSTORE(p, a) (*(gr_vm *)(void *)(p) = (a))
+#else
+GR_INLINE gr_vd gr_vsel(gr_vm m, gr_vd a, gr_vd b) { return m ? a : b; }
+#define GR_VLOAD(p) (*(p))
+#define GR_VMLOAD(p) (*(p))
+#define GR_VSTORE(p, a) (*(p) = (a))
+#define GR_VMSTORE(p, a) (*(p) = (a))
+#endif
+/* all ones for true (the vector comparison's convention) */
+#define GR_VTRUE (-1LL)
+
 /* Tangential force of a contact (particle pair or wall), the same for both
  * laws:
  *   spring   F_s = F_s,old (rotated into the tangent plane) - ks v_t dt
