@@ -13,6 +13,7 @@
 #include "contact_release.h"
 
 #include <math.h>
+#include <string.h>
 
 #if defined(__GNUC__)
 #define GR_INLINE static inline __attribute__((always_inline))
@@ -69,13 +70,13 @@
  * used, and the build does not contract a*b+c into FMA (ISO C mode), so a
  * lane computes exactly what the scalar code computes: vectorising a law
  * does not change its results. */
-#if defined(__GNUC__) && defined(__AVX__)
+#if !defined(GR_NO_SIMD) && defined(__GNUC__) && defined(__AVX__)
 #include <immintrin.h>
 #define GR_VW 4
 typedef double gr_vd __attribute__((vector_size(32)));
 typedef long long gr_vm __attribute__((vector_size(32)));
 GR_INLINE gr_vd gr_vsqrt(gr_vd a) { return (gr_vd)_mm256_sqrt_pd((__m256d)a); }
-#elif defined(__GNUC__) && defined(__SSE2__)
+#elif !defined(GR_NO_SIMD) && defined(__GNUC__) && defined(__SSE2__)
 #include <emmintrin.h>
 #define GR_VW 2
 typedef double gr_vd __attribute__((vector_size(16)));
@@ -103,6 +104,89 @@ GR_INLINE gr_vd gr_vsel(gr_vm m, gr_vd a, gr_vd b) { return m ? a : b; }
 #endif
 /* all ones for true (the vector comparison's convention) */
 #define GR_VTRUE (-1LL)
+
+/* The distance filter on a group of GR_FW consecutive pairs k0 .. of a
+ * flat pair range (owners pown[k], partners pj[k]): offsets, radii and
+ * squared distances per lane, and a bit per touching pair (r2 < (R_i +
+ * R_j)^2, with r2 summed as dx^2 + dy^2 + dz^2 in this order, exactly as the
+ * scalar filter).  With AVX the packed (x, y, z, R) records of the four
+ * owners and four partners are loaded and transposed.  Lanes past cnt
+ * repeat lane 0 and are masked off. */
+#if GR_VW == 4
+#define GR_FW 4
+#else
+#define GR_FW 1
+#endif
+typedef struct {
+  double dx[GR_FW], dy[GR_FW], dz[GR_FW], ri[GR_FW], rj[GR_FW], r2[GR_FW];
+} gr_filter_group;
+
+#if GR_FW == 4
+GR_INLINE void gr_transpose4(const double *a, const double *b, const double *c, const double *d, gr_vd *X, gr_vd *Y,
+                             gr_vd *Z, gr_vd *R) {
+  const __m256d A = _mm256_loadu_pd(a), Bq = _mm256_loadu_pd(b), C = _mm256_loadu_pd(c), D = _mm256_loadu_pd(d);
+  const __m256d t0 = _mm256_unpacklo_pd(A, Bq), t1 = _mm256_unpackhi_pd(A, Bq);
+  const __m256d t2 = _mm256_unpacklo_pd(C, D), t3 = _mm256_unpackhi_pd(C, D);
+  *X = (gr_vd)_mm256_permute2f128_pd(t0, t2, 0x20);
+  *Y = (gr_vd)_mm256_permute2f128_pd(t1, t3, 0x20);
+  *Z = (gr_vd)_mm256_permute2f128_pd(t0, t2, 0x31);
+  *R = (gr_vd)_mm256_permute2f128_pd(t1, t3, 0x31);
+}
+#endif
+
+GR_INLINE unsigned gr_filter(gr_filter_group *restrict g, const double *restrict x, const int32_t *restrict pown,
+                             const int32_t *restrict pj, int64_t k0, int cnt) {
+#if GR_FW == 4
+  const int64_t q1 = k0 + (cnt > 1), q2 = k0 + (cnt > 2 ? 2 : 0), q3 = k0 + (cnt > 3 ? 3 : 0);
+  gr_vd Xi, Yi, Zi, Ri, Xj, Yj, Zj, Rj;
+  gr_transpose4(x + 4 * (int64_t)pown[k0], x + 4 * (int64_t)pown[q1], x + 4 * (int64_t)pown[q2],
+                x + 4 * (int64_t)pown[q3], &Xi, &Yi, &Zi, &Ri);
+  gr_transpose4(x + 4 * (int64_t)pj[k0], x + 4 * (int64_t)pj[q1], x + 4 * (int64_t)pj[q2], x + 4 * (int64_t)pj[q3],
+                &Xj, &Yj, &Zj, &Rj);
+  const gr_vd dx = Xi - Xj, dy = Yi - Yj, dz = Zi - Zj;
+  const gr_vd rsum = Ri + Rj;
+  const gr_vd r2 = dx * dx + dy * dy + dz * dz;
+  const unsigned m = (unsigned)_mm256_movemask_pd((__m256d)(r2 < rsum * rsum));
+  memcpy(g->dx, &dx, sizeof dx);
+  memcpy(g->dy, &dy, sizeof dy);
+  memcpy(g->dz, &dz, sizeof dz);
+  memcpy(g->ri, &Ri, sizeof Ri);
+  memcpy(g->rj, &Rj, sizeof Rj);
+  memcpy(g->r2, &r2, sizeof r2);
+  return m & ((1u << cnt) - 1u);
+#else
+  (void)cnt;
+  const int64_t i = pown[k0], j = pj[k0];
+  const double dx = x[4 * i] - x[4 * j], dy = x[4 * i + 1] - x[4 * j + 1], dz = x[4 * i + 2] - x[4 * j + 2];
+  const double ri = x[4 * i + 3], rj = x[4 * j + 3];
+  const double rsum = ri + rj;
+  const double r2 = dx * dx + dy * dy + dz * dz;
+  g->dx[0] = dx;
+  g->dy[0] = dy;
+  g->dz[0] = dz;
+  g->ri[0] = ri;
+  g->rj[0] = rj;
+  g->r2[0] = r2;
+  return r2 < rsum * rsum;
+#endif
+}
+
+#if defined(__GNUC__)
+#define GR_CTZ(m) __builtin_ctz(m)
+#else
+GR_INLINE int GR_CTZ(unsigned m) {
+  int l = 0;
+  while (!(m & 1u)) m >>= 1, l++;
+  return l;
+}
+#endif
+
+/* bit l of the result = byte l of the 4 flag bytes (each 0 or 1) at p */
+GR_INLINE unsigned gr_bytes_to_bits4(const unsigned char *p) {
+  uint32_t t;
+  memcpy(&t, p, 4);
+  return ((t * 0x01020408u) >> 24) & 0xFu;
+}
 
 /* Tangential force of a contact (particle pair or wall), the same for both
  * laws:

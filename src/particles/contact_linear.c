@@ -188,7 +188,7 @@ GR_INLINE void linear_lanes(lin_batch *restrict B, int t, double dt, const int R
 /* Run the law on a batch of nb entries and scatter the results. */
 GR_INLINE void linear_flush(lin_batch *restrict B, int nb, double dt, gr_worker *wk, double *restrict own,
                             double *restrict hsout, double *restrict hrout, double *restrict hdout,
-                            unsigned char *restrict tout, double *restrict re, unsigned char *restrict rfl,
+                            double *restrict re, unsigned char *restrict rfl,
                             const int32_t *restrict rpos, const int ROLL, const int DAMP) {
   for (int t = 0; t < nb; t += GR_VW) linear_lanes(B, t, dt, ROLL, DAMP);
   for (int t = 0; t < nb; t++) {
@@ -225,7 +225,6 @@ GR_INLINE void linear_flush(lin_batch *restrict B, int nb, double dt, gr_worker 
       hdout[3 * k + 1] = B->doy[t];
       hdout[3 * k + 2] = B->doz[t];
     }
-    tout[k] = 1;
     const int64_t q = rpos[k];
     rfl[q] = 1;
     double *restrict o = re + 6 * q;
@@ -333,114 +332,168 @@ GR_INLINE void linear_walls(granula_particles *ps, int64_t i, gr_worker *wk, con
   o8[7] = wwork;
 }
 
+/* Append touching pair k (owner i, partner j, geometry from the filter) to
+ * the batch. */
+GR_INLINE void linear_append(lin_batch *restrict B, int nb, int64_t k, int64_t i, int64_t j, double dx, double dy,
+                             double dz, double ri, double rj, const double *restrict v, const double *restrict w,
+                             const double *restrict vp, const double *restrict wp, const double *restrict minv,
+                             const unsigned char *restrict tin, const double *restrict hsin,
+                             const double *restrict hrin, const double *restrict hdin, const gr_pair *restrict p,
+                             const int ROLL, const int DAMP) {
+  B->dx[nb] = dx;
+  B->dy[nb] = dy;
+  B->dz[nb] = dz;
+  B->ri[nb] = ri;
+  B->rj[nb] = rj;
+  B->vrx[nb] = v[3 * i] - v[3 * j];
+  B->vry[nb] = v[3 * i + 1] - v[3 * j + 1];
+  B->vrz[nb] = v[3 * i + 2] - v[3 * j + 2];
+  B->wix[nb] = w[3 * i];
+  B->wiy[nb] = w[3 * i + 1];
+  B->wiz[nb] = w[3 * i + 2];
+  B->wjx[nb] = w[3 * j];
+  B->wjy[nb] = w[3 * j + 1];
+  B->wjz[nb] = w[3 * j + 2];
+  B->th[nb] = tin[k] ? GR_VTRUE : 0;
+  B->hsx[nb] = hsin[3 * k];
+  B->hsy[nb] = hsin[3 * k + 1];
+  B->hsz[nb] = hsin[3 * k + 2];
+  B->kn[nb] = p->kn;
+  B->ks[nb] = p->ks;
+  B->mu[nb] = p->mu;
+  if (ROLL) {
+    B->hrx[nb] = hrin[3 * k];
+    B->hry[nb] = hrin[3 * k + 1];
+    B->hrz[nb] = hrin[3 * k + 2];
+    B->bks[nb] = p->beta_ks;
+    B->eta[nb] = p->eta;
+  }
+  if (DAMP) {
+    B->hdx[nb] = hdin[3 * k];
+    B->hdy[nb] = hdin[3 * k + 1];
+    B->hdz[nb] = hdin[3 * k + 2];
+    B->cn[nb] = p->cn;
+    B->ct[nb] = p->ct;
+    B->msum[nb] = minv[i] + minv[j];
+    B->qx[nb] = vp[3 * i] - vp[3 * j];
+    B->qy[nb] = vp[3 * i + 1] - vp[3 * j + 1];
+    B->qz[nb] = vp[3 * i + 2] - vp[3 * j + 2];
+    B->pix[nb] = wp[3 * i];
+    B->piy[nb] = wp[3 * i + 1];
+    B->piz[nb] = wp[3 * i + 2];
+    B->pjx[nb] = wp[3 * j];
+    B->pjy[nb] = wp[3 * j + 1];
+    B->pjz[nb] = wp[3 * j + 2];
+  }
+  B->k[nb] = k;
+  B->i[nb] = (int32_t)i;
+  B->j[nb] = (int32_t)j;
+}
+
+/* Owners are taken in blocks whose rows hold at most GR_LB pairs together
+ * (a longer row is a block of its own and may be flushed in pieces).  The
+ * pairs of a block are filtered flat, GR_FW at a time; the touching ones
+ * go to the batch, an opening one closes its energy account into the
+ * owner's dissipation (before the owner's contacts are added, as in the
+ * scalar kernel); then the batch is flushed and the walls of the block's
+ * owners are added. */
 GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, gr_worker *wk, const int ROLL,
                             const int DAMP) {
   GR_CONTACT_LOCALS(ps, ROLL, DAMP);
-  (void)wj, (void)wtin, (void)wtout, (void)whsin, (void)whsout, (void)whrin, (void)whrout, (void)wre,
-      (void)walls, (void)whdin, (void)whdout;
+  (void)wj, (void)wtin, (void)wtout, (void)whsin, (void)whsout, (void)whrin, (void)whrout, (void)wre, (void)walls,
+      (void)whdin, (void)whdout;
+  const int32_t *restrict pown = ps->pown;
   _Alignas(64) lin_batch B;
   memset(&B, 0, sizeof B); /* lanes past a batch's end read finite values */
-  int nb = 0;
-  int64_t wdone = begin; /* owners whose walls and sums are still to be finished: [wdone, i) */
-  for (int64_t i = begin; i < end; i++) {
-    const double xi = x[4 * i], yi = x[4 * i + 1], zi = x[4 * i + 2], ri = x[4 * i + 3];
-    const gr_pair *restrict row = pt + (int64_t)mat[i] * nm;
-    double *restrict o8 = own + 8 * i;
-    o8[0] = o8[1] = o8[2] = o8[3] = o8[4] = o8[5] = o8[6] = 0;
-    double diss = 0;
-    gr_prefetch_row(ROLL, i, end, pf, hsin, tin, hrin);
-    for (int64_t k = pf[i]; k < pf[i + 1]; k++) {
-      const int64_t j = pj[k];
-      const double dx = xi - x[4 * j], dy = yi - x[4 * j + 1], dz = zi - x[4 * j + 2];
-      const double rj = x[4 * j + 3];
-      const double rsum = ri + rj;
-      const double r2 = dx * dx + dy * dy + dz * dz;
-      if (r2 < rsum * rsum) {
+  int64_t ib = begin;
+  while (ib < end) {
+    int64_t ie = ib + 1;
+    while (ie < end && pf[ie + 1] - pf[ib] <= GR_LB) ie++;
+    for (int64_t s = ib; s < ie; s++) {
+      double *restrict o8 = own + 8 * s;
+      o8[0] = o8[1] = o8[2] = o8[3] = o8[4] = o8[5] = o8[6] = 0;
+    }
+    int nb = 0;
+    const int64_t kb = pf[ib], ke = pf[ie];
+#if defined(__GNUC__)
+    if (ie < end) {
+      const int64_t kk = pf[ie];
+      __builtin_prefetch(hsin + 3 * kk);
+      __builtin_prefetch(hsin + 3 * kk + 8);
+      __builtin_prefetch(tin + kk);
+      if (ROLL) {
+        __builtin_prefetch(hrin + 3 * kk);
+        __builtin_prefetch(hrin + 3 * kk + 8);
+      }
+    }
+#endif
+    for (int64_t k0 = kb; k0 < ke; k0 += GR_FW) {
+      const int cnt = ke - k0 < GR_FW ? (int)(ke - k0) : GR_FW;
+      gr_filter_group g;
+      const unsigned touch = gr_filter(&g, x, pown, pj, k0, cnt);
+      if (cnt == 4) {
+        const unsigned opened = gr_bytes_to_bits4(tin + k0) & ~touch;
+        static const uint32_t bytes[16] = {0x00000000u, 0x00000001u, 0x00000100u, 0x00000101u,
+                                           0x00010000u, 0x00010001u, 0x00010100u, 0x00010101u,
+                                           0x01000000u, 0x01000001u, 0x01000100u, 0x01000101u,
+                                           0x01010000u, 0x01010001u, 0x01010100u, 0x01010101u};
+        memcpy(tout + k0, &bytes[touch & 0xFu], 4);
+        if (GR_FW == 4 && opened) {
+          for (unsigned m = opened; m; m &= m - 1) {
+            const int l = GR_CTZ(m);
+            const int64_t k = k0 + l, i = pown[k], j = pj[k];
+            const double r2 = g.r2[l], rr = sqrt(r2), ri = g.ri[l], rj = g.rj[l], rsum = ri + rj;
+            const double dx = g.dx[l], dy = g.dy[l], dz = g.dz[l];
+            const double nn[3] = {dx / rr, dy / rr, dz / rr};
+            const double vr[3] = {v[3 * i] - v[3 * j], v[3 * i + 1] - v[3 * j + 1], v[3 * i + 2] - v[3 * j + 2]};
+            const double arm[3] = {ri * w[3 * i] + rj * w[3 * j], ri * w[3 * i + 1] + rj * w[3 * j + 1],
+                                   ri * w[3 * i + 2] + rj * w[3 * j + 2]};
+            const double dw[3] = {w[3 * i] - w[3 * j], w[3 * i + 1] - w[3 * j + 1], w[3 * i + 2] - w[3 * j + 2]};
+            const gr_pair *restrict row = pt + (int64_t)mat[i] * nm;
+            own[8 * i + 6] += gr_release(nn, vr, arm, dw, dt, hsin + 3 * k, row[mat[j]].ks, ROLL ? hrin + 3 * k : NULL,
+                                         row[mat[j]].beta_ks * 0.25 * rsum * rsum, DAMP ? hdin + 3 * k : NULL);
+          }
+        }
+      } else {
+        for (int l = 0; l < cnt; l++) {
+          const int64_t k = k0 + l;
+          const int t = (touch >> l) & 1u;
+          if (!t && tin[k]) {
+            const int64_t i = pown[k], j = pj[k];
+            const double r2 = g.r2[l], rr = sqrt(r2), ri = g.ri[l], rj = g.rj[l], rsum = ri + rj;
+            const double dx = g.dx[l], dy = g.dy[l], dz = g.dz[l];
+            const double nn[3] = {dx / rr, dy / rr, dz / rr};
+            const double vr[3] = {v[3 * i] - v[3 * j], v[3 * i + 1] - v[3 * j + 1], v[3 * i + 2] - v[3 * j + 2]};
+            const double arm[3] = {ri * w[3 * i] + rj * w[3 * j], ri * w[3 * i + 1] + rj * w[3 * j + 1],
+                                   ri * w[3 * i + 2] + rj * w[3 * j + 2]};
+            const double dw[3] = {w[3 * i] - w[3 * j], w[3 * i + 1] - w[3 * j + 1], w[3 * i + 2] - w[3 * j + 2]};
+            const gr_pair *restrict row = pt + (int64_t)mat[i] * nm;
+            own[8 * i + 6] += gr_release(nn, vr, arm, dw, dt, hsin + 3 * k, row[mat[j]].ks, ROLL ? hrin + 3 * k : NULL,
+                                         row[mat[j]].beta_ks * 0.25 * rsum * rsum, DAMP ? hdin + 3 * k : NULL);
+          }
+          tout[k] = (unsigned char)t;
+        }
+      }
+      for (unsigned m = touch; m; m &= m - 1) {
+        const int l = GR_FW == 4 ? GR_CTZ(m) : 0;
         if (nb == GR_LB) {
-          o8[6] += diss;
-          diss = 0;
-          linear_flush(&B, nb, dt, wk, own, hsout, hrout, hdout, tout, re, rfl, rpos, ROLL, DAMP);
+          linear_flush(&B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, ROLL, DAMP);
           nb = 0;
         }
-        const gr_pair *restrict p = row + mat[j];
-        B.dx[nb] = dx;
-        B.dy[nb] = dy;
-        B.dz[nb] = dz;
-        B.ri[nb] = ri;
-        B.rj[nb] = rj;
-        B.vrx[nb] = v[3 * i] - v[3 * j];
-        B.vry[nb] = v[3 * i + 1] - v[3 * j + 1];
-        B.vrz[nb] = v[3 * i + 2] - v[3 * j + 2];
-        B.wix[nb] = w[3 * i];
-        B.wiy[nb] = w[3 * i + 1];
-        B.wiz[nb] = w[3 * i + 2];
-        B.wjx[nb] = w[3 * j];
-        B.wjy[nb] = w[3 * j + 1];
-        B.wjz[nb] = w[3 * j + 2];
-        B.th[nb] = tin[k] ? GR_VTRUE : 0;
-        B.hsx[nb] = hsin[3 * k];
-        B.hsy[nb] = hsin[3 * k + 1];
-        B.hsz[nb] = hsin[3 * k + 2];
-        B.kn[nb] = p->kn;
-        B.ks[nb] = p->ks;
-        B.mu[nb] = p->mu;
-        if (ROLL) {
-          B.hrx[nb] = hrin[3 * k];
-          B.hry[nb] = hrin[3 * k + 1];
-          B.hrz[nb] = hrin[3 * k + 2];
-          B.bks[nb] = p->beta_ks;
-          B.eta[nb] = p->eta;
-        }
-        if (DAMP) {
-          B.hdx[nb] = hdin[3 * k];
-          B.hdy[nb] = hdin[3 * k + 1];
-          B.hdz[nb] = hdin[3 * k + 2];
-          B.cn[nb] = p->cn;
-          B.ct[nb] = p->ct;
-          B.msum[nb] = minv[i] + minv[j];
-          B.qx[nb] = vp[3 * i] - vp[3 * j];
-          B.qy[nb] = vp[3 * i + 1] - vp[3 * j + 1];
-          B.qz[nb] = vp[3 * i + 2] - vp[3 * j + 2];
-          B.pix[nb] = wp[3 * i];
-          B.piy[nb] = wp[3 * i + 1];
-          B.piz[nb] = wp[3 * i + 2];
-          B.pjx[nb] = wp[3 * j];
-          B.pjy[nb] = wp[3 * j + 1];
-          B.pjz[nb] = wp[3 * j + 2];
-        }
-        B.k[nb] = k;
-        B.i[nb] = (int32_t)i;
-        B.j[nb] = (int32_t)j;
+        const int64_t k = k0 + l, i = pown[k], j = pj[k];
+        linear_append(&B, nb, k, i, j, g.dx[l], g.dy[l], g.dz[l], g.ri[l], g.rj[l], v, w, vp, wp, minv, tin, hsin,
+                      hrin, hdin, pt + (int64_t)mat[i] * nm + mat[j], ROLL, DAMP);
         nb++;
-        continue;
       }
-      if (tin[k]) {
-        /* the contact opens: close its energy account */
-        const double rr = sqrt(r2);
-        const double nn[3] = {dx / rr, dy / rr, dz / rr};
-        const double vr[3] = {v[3 * i] - v[3 * j], v[3 * i + 1] - v[3 * j + 1], v[3 * i + 2] - v[3 * j + 2]};
-        const double arm[3] = {ri * w[3 * i] + rj * w[3 * j], ri * w[3 * i + 1] + rj * w[3 * j + 1],
-                               ri * w[3 * i + 2] + rj * w[3 * j + 2]};
-        const double dw[3] = {w[3 * i] - w[3 * j], w[3 * i + 1] - w[3 * j + 1], w[3 * i + 2] - w[3 * j + 2]};
-        diss += gr_release(nn, vr, arm, dw, dt, hsin + 3 * k, row[mat[j]].ks, ROLL ? hrin + 3 * k : NULL,
-                           row[mat[j]].beta_ks * 0.25 * rsum * rsum, DAMP ? hdin + 3 * k : NULL);
-      }
-      tout[k] = 0;
     }
-    o8[6] += diss;
-    /* flush when the next row might not fit (its pairs are not counted
-     * before filtering): keeps rows whole in a batch in the common case */
-    if (nb > GR_LB - 16 || i + 1 == end) {
-      linear_flush(&B, nb, dt, wk, own, hsout, hrout, hdout, tout, re, rfl, rpos, ROLL, DAMP);
-      nb = 0;
-      for (int64_t s = wdone; s <= i; s++) {
-        if (wf[s] == wf[s + 1])
-          own[8 * s + 7] = 0; /* no wall in reach */
-        else
-          linear_walls(ps, s, wk, ROLL, DAMP);
-      }
-      wdone = i + 1;
+    linear_flush(&B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, ROLL, DAMP);
+    for (int64_t s = ib; s < ie; s++) {
+      if (wf[s] == wf[s + 1])
+        own[8 * s + 7] = 0; /* no wall in reach */
+      else
+        linear_walls(ps, s, wk, ROLL, DAMP);
     }
+    ib = ie;
   }
 }
 

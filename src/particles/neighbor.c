@@ -110,14 +110,16 @@ static const gr_carry *carry_find(const granula_particles *ps, int64_t mask, int
 /* ------------------------------------------------------------------ storage */
 
 static int grow_pairs(granula_particles *ps, int64_t need) {
-  void **arr[12] = {(void **)&ps->pj,      (void **)&ps->touch[0], (void **)&ps->touch[1], (void **)&ps->hs[0],
+  void **arr[13] = {(void **)&ps->pj,      (void **)&ps->touch[0], (void **)&ps->touch[1], (void **)&ps->hs[0],
                     (void **)&ps->hs[1],   (void **)&ps->rreact,   (void **)&ps->rflag,    (void **)&ps->hr[0],
-                    (void **)&ps->hr[1],   (void **)&ps->hd[0],    (void **)&ps->hd[1],    (void **)&ps->revpos};
-  size_t el[12] = {sizeof(int32_t),    1, 1, 3 * sizeof(double), 3 * sizeof(double), 6 * sizeof(double), 1,
-                   3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), sizeof(int32_t)};
-  int on[12] = {1, 1, 1, 1, 1, 1, 1, ps->use_rolling, ps->use_rolling, ps->use_damping, ps->use_damping, 1};
+                    (void **)&ps->hr[1],   (void **)&ps->hd[0],    (void **)&ps->hd[1],    (void **)&ps->revpos,
+                    (void **)&ps->pown};
+  size_t el[13] = {sizeof(int32_t),    1, 1, 3 * sizeof(double), 3 * sizeof(double), 6 * sizeof(double), 1,
+                   3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), sizeof(int32_t),
+                   sizeof(int32_t)};
+  int on[13] = {1, 1, 1, 1, 1, 1, 1, ps->use_rolling, ps->use_rolling, ps->use_damping, ps->use_damping, 1, 1};
   int complete = ps->pj != NULL;
-  for (int i = 0; i < 12; i++) {
+  for (int i = 0; i < 13; i++) {
     if (!on[i] && *arr[i]) {
       granula__free(ps->ctx, *arr[i]);
       *arr[i] = NULL;
@@ -128,7 +130,7 @@ static int grow_pairs(granula_particles *ps, int64_t need) {
   int64_t nc = ps->cap_pairs > 0 ? ps->cap_pairs : 1024;
   while (nc < need) nc = nc + nc / 4 + 1024;
   if (nc > INT32_MAX) return GRANULA_E_NOMEM;
-  for (int i = 0; i < 12; i++) {
+  for (int i = 0; i < 13; i++) {
     if (!on[i]) continue;
     void *q = granula__realloc(ps->ctx, *arr[i], (size_t)nc * el[i]);
     if (!q) return GRANULA_E_NOMEM;
@@ -312,6 +314,7 @@ static void rows_fn(void *arg, int64_t begin, int64_t end, int worker) {
       ps->pfirst[i] = np;
       continue;
     }
+    for (int64_t u = a; u < np; u++) ps->pown[u] = (int32_t)i;
     /* deterministic order inside the row: ascending partner slot */
     for (int64_t u = a + 1; u < np; u++) {
       const int32_t v = pj[u];

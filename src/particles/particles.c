@@ -217,6 +217,7 @@ int granula_particles_destroy(granula_particles *ps) {
   granula__free(ctx, ps->slot_of_id);
   granula__free(ctx, ps->pfirst);
   granula__free(ctx, ps->pj);
+  granula__free(ctx, ps->pown);
   for (int b = 0; b < 2; b++) {
     granula__free(ctx, ps->touch[b]);
     granula__free(ctx, ps->hs[b]);

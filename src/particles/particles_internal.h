@@ -163,6 +163,7 @@ struct granula_particles {
   int64_t npairs, cap_pairs;
   int64_t *pfirst;     /* nlocal + 1 */
   int32_t *pj;         /* partner slot (local or ghost) */
+  int32_t *pown;       /* owner slot of each pair (the kernels walk the pairs of a block flat) */
   unsigned char *touch[2];
   double *hs[2];       /* 3 per pair tangential spring force on the owner */
   double *hr[2];       /* 3 per pair rolling moment on the owner (only if rolling) */
