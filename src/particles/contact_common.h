@@ -102,6 +102,13 @@ GR_INLINE gr_vd gr_vsel(gr_vm m, gr_vd a, gr_vd b) { return m ? a : b; }
 #define GR_VSTORE(p, a) (*(p) = (a))
 #define GR_VMSTORE(p, a) (*(p) = (a))
 #endif
+#if GR_VW == 4
+GR_INLINE gr_vd gr_vbcast(double a) { return (gr_vd){a, a, a, a}; }
+#elif GR_VW == 2
+GR_INLINE gr_vd gr_vbcast(double a) { return (gr_vd){a, a}; }
+#else
+GR_INLINE gr_vd gr_vbcast(double a) { return a; }
+#endif
 /* all ones for true (the vector comparison's convention) */
 #define GR_VTRUE (-1LL)
 

@@ -52,7 +52,8 @@ typedef struct {
 
 /* The law on lanes [t, t + GR_VW) of a batch; the same operations in the
  * same order as the scalar law of gr_tangential / gr_rolling_step. */
-GR_INLINE void linear_lanes(lin_batch *restrict B, int t, double dt, const int ROLL, const int DAMP) {
+GR_INLINE void linear_lanes(lin_batch *restrict B, int t, double dt, const gr_pair *restrict P, const int ROLL,
+                             const int DAMP, const int UNI) {
   const gr_vd dx = GR_VLOAD(B->dx + t), dy = GR_VLOAD(B->dy + t), dz = GR_VLOAD(B->dz + t);
   const gr_vd ri = GR_VLOAD(B->ri + t), rj = GR_VLOAD(B->rj + t);
   const gr_vd rsum = ri + rj;
@@ -71,7 +72,7 @@ GR_INLINE void linear_lanes(lin_batch *restrict B, int t, double dt, const int R
   const gr_vd vtx = vrx - (ay * nz - az * ny) - vn * nx;
   const gr_vd vty = vry - (az * nx - ax * nz) - vn * ny;
   const gr_vd vtz = vrz - (ax * ny - ay * nx) - vn * nz;
-  const gr_vd fne = GR_VLOAD(B->kn + t) * delta;
+  const gr_vd fne = (UNI ? gr_vbcast(P->kn) : GR_VLOAD(B->kn + t)) * delta;
   const gr_vm th = GR_VMLOAD(B->th + t);
   const gr_vd zero = rsum * 0.0; /* +0 in every lane (radii are positive) */
   gr_vd fn = fne, ct = zero, cnv = zero, pvtx = zero, pvty = zero, pvtz = zero;
@@ -85,13 +86,13 @@ GR_INLINE void linear_lanes(lin_batch *restrict B, int t, double dt, const int R
     pvtx = qx - (by * nz - bz * ny) - pvn * nx;
     pvty = qy - (bz * nx - bx * nz) - pvn * ny;
     pvtz = qz - (bx * ny - by * nx) - pvn * nz;
-    const gr_vd cn = GR_VLOAD(B->cn + t) * sm;
+    const gr_vd cn = (UNI ? gr_vbcast(P->cn) : GR_VLOAD(B->cn + t)) * sm;
     cnv = cn * pvn;
     fn -= cnv;
-    ct = GR_VLOAD(B->ct + t) * sm;
+    ct = (UNI ? gr_vbcast(P->ct) : GR_VLOAD(B->ct + t)) * sm;
   }
   /* tangential spring (gr_tangential) */
-  const gr_vd ks = GR_VLOAD(B->ks + t);
+  const gr_vd ks = UNI ? gr_vbcast(P->ks) : GR_VLOAD(B->ks + t);
   gr_vd sx = gr_vsel(th, GR_VLOAD(B->hsx + t), zero), sy = gr_vsel(th, GR_VLOAD(B->hsy + t), zero),
         sz = gr_vsel(th, GR_VLOAD(B->hsz + t), zero);
   {
@@ -119,7 +120,7 @@ GR_INLINE void linear_lanes(lin_batch *restrict B, int t, double dt, const int R
     GR_VSTORE(B->doz + t, dfz);
   }
   {
-    const gr_vd cap = GR_VLOAD(B->mu + t) * fne;
+    const gr_vd cap = (UNI ? gr_vbcast(P->mu) : GR_VLOAD(B->mu + t)) * fne;
     const gr_vd ft2 = ftx * ftx + fty * fty + ftz * ftz;
     const gr_vm slide = ft2 > cap * cap;
     const gr_vd sc = cap / gr_vsqrt(ft2);
@@ -144,7 +145,7 @@ GR_INLINE void linear_lanes(lin_batch *restrict B, int t, double dt, const int R
   if (ROLL) {
     /* rolling (gr_rolling_step, gr_rolling_jiang) */
     const gr_vd rbar = 0.5 * rsum;
-    const gr_vd kr = GR_VLOAD(B->bks + t) * rbar * rbar, mp = GR_VLOAD(B->eta + t) * rbar * fne;
+    const gr_vd kr = (UNI ? gr_vbcast(P->beta_ks) : GR_VLOAD(B->bks + t)) * rbar * rbar, mp = (UNI ? gr_vbcast(P->eta) : GR_VLOAD(B->eta + t)) * rbar * fne;
     gr_vd mx = gr_vsel(th, GR_VLOAD(B->hrx + t), zero), my = gr_vsel(th, GR_VLOAD(B->hry + t), zero),
           mz = gr_vsel(th, GR_VLOAD(B->hrz + t), zero);
     {
@@ -189,8 +190,9 @@ GR_INLINE void linear_lanes(lin_batch *restrict B, int t, double dt, const int R
 GR_INLINE void linear_flush(lin_batch *restrict B, int nb, double dt, gr_worker *wk, double *restrict own,
                             double *restrict hsout, double *restrict hrout, double *restrict hdout,
                             double *restrict re, unsigned char *restrict rfl,
-                            const int32_t *restrict rpos, const int ROLL, const int DAMP) {
-  for (int t = 0; t < nb; t += GR_VW) linear_lanes(B, t, dt, ROLL, DAMP);
+                            const int32_t *restrict rpos, const gr_pair *restrict P, const int ROLL, const int DAMP,
+                            const int UNI) {
+  for (int t = 0; t < nb; t += GR_VW) linear_lanes(B, t, dt, P, ROLL, DAMP, UNI);
   for (int t = 0; t < nb; t++) {
     const int64_t i = B->i[t], k = B->k[t];
     if (B->bad[t] && wk->bad_slot < 0) {
@@ -339,7 +341,7 @@ GR_INLINE void linear_append(lin_batch *restrict B, int nb, int64_t k, int64_t i
                              const double *restrict vp, const double *restrict wp, const double *restrict minv,
                              const unsigned char *restrict tin, const double *restrict hsin,
                              const double *restrict hrin, const double *restrict hdin, const gr_pair *restrict p,
-                             const int ROLL, const int DAMP) {
+                             const int ROLL, const int DAMP, const int UNI) {
   B->dx[nb] = dx;
   B->dy[nb] = dy;
   B->dz[nb] = dz;
@@ -358,22 +360,28 @@ GR_INLINE void linear_append(lin_batch *restrict B, int nb, int64_t k, int64_t i
   B->hsx[nb] = hsin[3 * k];
   B->hsy[nb] = hsin[3 * k + 1];
   B->hsz[nb] = hsin[3 * k + 2];
-  B->kn[nb] = p->kn;
-  B->ks[nb] = p->ks;
-  B->mu[nb] = p->mu;
+  if (!UNI) {
+    B->kn[nb] = p->kn;
+    B->ks[nb] = p->ks;
+    B->mu[nb] = p->mu;
+  }
   if (ROLL) {
     B->hrx[nb] = hrin[3 * k];
     B->hry[nb] = hrin[3 * k + 1];
     B->hrz[nb] = hrin[3 * k + 2];
-    B->bks[nb] = p->beta_ks;
-    B->eta[nb] = p->eta;
+    if (!UNI) {
+      B->bks[nb] = p->beta_ks;
+      B->eta[nb] = p->eta;
+    }
   }
   if (DAMP) {
     B->hdx[nb] = hdin[3 * k];
     B->hdy[nb] = hdin[3 * k + 1];
     B->hdz[nb] = hdin[3 * k + 2];
-    B->cn[nb] = p->cn;
-    B->ct[nb] = p->ct;
+    if (!UNI) {
+      B->cn[nb] = p->cn;
+      B->ct[nb] = p->ct;
+    }
     B->msum[nb] = minv[i] + minv[j];
     B->qx[nb] = vp[3 * i] - vp[3 * j];
     B->qy[nb] = vp[3 * i + 1] - vp[3 * j + 1];
@@ -397,8 +405,8 @@ GR_INLINE void linear_append(lin_batch *restrict B, int nb, int64_t k, int64_t i
  * owner's dissipation (before the owner's contacts are added, as in the
  * scalar kernel); then the batch is flushed and the walls of the block's
  * owners are added. */
-GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, gr_worker *wk, const int ROLL,
-                            const int DAMP) {
+GR_INLINE void linear_range_u(granula_particles *ps, int64_t begin, int64_t end, gr_worker *wk, const int ROLL,
+                              const int DAMP, const int UNI) {
   GR_CONTACT_LOCALS(ps, ROLL, DAMP);
   (void)wj, (void)wtin, (void)wtout, (void)whsin, (void)whsout, (void)whrin, (void)whrout, (void)wre, (void)walls,
       (void)whdin, (void)whdout;
@@ -477,16 +485,16 @@ GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, g
       for (unsigned m = touch; m; m &= m - 1) {
         const int l = GR_FW == 4 ? GR_CTZ(m) : 0;
         if (nb == GR_LB) {
-          linear_flush(&B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, ROLL, DAMP);
+          linear_flush(&B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, pt, ROLL, DAMP, UNI);
           nb = 0;
         }
         const int64_t k = k0 + l, i = pown[k], j = pj[k];
         linear_append(&B, nb, k, i, j, g.dx[l], g.dy[l], g.dz[l], g.ri[l], g.rj[l], v, w, vp, wp, minv, tin, hsin,
-                      hrin, hdin, pt + (int64_t)mat[i] * nm + mat[j], ROLL, DAMP);
+                      hrin, hdin, UNI ? pt : pt + (int64_t)mat[i] * nm + mat[j], ROLL, DAMP, UNI);
         nb++;
       }
     }
-    linear_flush(&B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, ROLL, DAMP);
+    linear_flush(&B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, pt, ROLL, DAMP, UNI);
     for (int64_t s = ib; s < ie; s++) {
       if (wf[s] == wf[s + 1])
         own[8 * s + 7] = 0; /* no wall in reach */
@@ -495,6 +503,15 @@ GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, g
     }
     ib = ie;
   }
+}
+
+/* UNI: one material, the pair parameters are the same for every pair */
+GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, gr_worker *wk, const int ROLL,
+                            const int DAMP) {
+  if (ps->nmat_table == 1)
+    linear_range_u(ps, begin, end, wk, ROLL, DAMP, 1);
+  else
+    linear_range_u(ps, begin, end, wk, ROLL, DAMP, 0);
 }
 
 static void k_plain(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) { linear_range(ps, b, e, w, 0, 0); }
