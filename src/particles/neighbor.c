@@ -350,23 +350,55 @@ static void remove_lost(granula_particles *ps, unsigned char *keep) {
   }
 }
 
-/* Task partition of the owned particles with balanced pair counts. */
+/* Task partition of the owned particles, contiguous ranges with balanced
+ * kernel cost.  The cost model comes from instruction counts of the linear
+ * kernel (callgrind, flowing column): about 34 instructions per owner, 21
+ * per listed pair (distance filter) and 130 per touching pair (law and
+ * scatter); wall pairs are scalar, ~150 when touching.  In units of 1/5 of
+ * a listed pair: 8 per owner, 5 per pair, 30 per pair that overlaps at the
+ * current positions, 5 per listed wall and 30 per touching one.  Only
+ * the speed depends on it: every owner's arithmetic is the same for any
+ * partition. */
 void granula__partition(granula_particles *ps);
 void granula__partition(granula_particles *ps) {
   int T = granula__threads(ps->ctx);
   if (T > GR_MAXWORKERS) T = GR_MAXWORKERS;
   if (T < 1) T = 1;
   ps->ntasks = T;
-  int64_t n = ps->nlocal;
-  double total = (double)ps->npairs + 2.0 * (double)n;
+  const int64_t n = ps->nlocal;
   ps->task_first[0] = 0;
-  int64_t s = 0;
-  for (int t = 1; t < T; t++) {
-    double target = total * t / T;
-    while (s < n && (double)ps->pfirst[s] + 2.0 * (double)s < target) s++;
-    ps->task_first[t] = s;
-  }
   ps->task_first[T] = n;
+  if (T == 1 || n == 0) return;
+  const double *x = ps->x[ps->cur];
+  double total = 0;
+  for (int pass = 0; pass < 2; pass++) {
+    double acc = 0;
+    int task = 1;
+    for (int64_t s = 0; s < n; s++) {
+      double c = 8;
+      if (ps->list_valid) {
+        c += 5.0 * (double)(ps->pfirst[s + 1] - ps->pfirst[s]) + 5.0 * (double)(ps->wfirst[s + 1] - ps->wfirst[s]);
+        for (int64_t k = ps->pfirst[s]; k < ps->pfirst[s + 1]; k++) {
+          const int64_t j = ps->pj[k];
+          const double dx = x[4 * s] - x[4 * j], dy = x[4 * s + 1] - x[4 * j + 1], dz = x[4 * s + 2] - x[4 * j + 2];
+          const double rs = x[4 * s + 3] + x[4 * j + 3];
+          if (dx * dx + dy * dy + dz * dz < rs * rs) c += 30.0;
+        }
+        for (int64_t k = ps->wfirst[s]; k < ps->wfirst[s + 1]; k++) {
+          const gr_wall *wl = &ps->wall[ps->wj[k]];
+          const double d = (x[4 * s] - wl->p_build[0]) * wl->n[0] + (x[4 * s + 1] - wl->p_build[1]) * wl->n[1] +
+                           (x[4 * s + 2] - wl->p_build[2]) * wl->n[2];
+          if (d < x[4 * s + 3]) c += 30.0;
+        }
+      }
+      if (pass == 1)
+        while (task < T && acc >= total * task / T) ps->task_first[task++] = s;
+      acc += c;
+    }
+    if (pass == 0) total = acc;
+    else
+      while (task < T) ps->task_first[task++] = n;
+  }
 }
 
 int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
