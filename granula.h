@@ -248,6 +248,16 @@ GRANULA_API int granula_particles_set_box(granula_particles *ps, const double lo
  * rebuilt when a particle (plus the fastest wall) has moved skin/2. */
 GRANULA_API int granula_particles_set_skin(granula_particles *ps, double skin);
 
+/* Energy bookkeeping of the contacts (on = 1, the default; 0 = off).  With
+ * it on, every step counts the energy dissipated by friction slip, the
+ * rolling cap and the dampers (GRANULA_M_DISSIPATED).  Off, the linear-law
+ * kernels skip that work (about 5 % of the instructions of a step on a
+ * flowing column) and GRANULA_M_DISSIPATED stays at the value reached
+ * while it was on; forces, springs and every other output are bitwise the
+ * same either way.  The Hertz-Mindlin kernels always count.  Returns
+ * GRANULA_E_INVALID for on other than 0 or 1. */
+GRANULA_API int granula_particles_set_energy_tracking(granula_particles *ps, int on);
+
 /* Add a material with default values; its index is written to *mat. */
 GRANULA_API int granula_particles_add_material(granula_particles *ps, int *mat);
 /* Set one property (GRANULA_MAT_*) of a material. */

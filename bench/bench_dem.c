@@ -6,7 +6,11 @@
  * BENCH_DIR defaults to $GRANULA_BENCH_DIR, else ../shared/bench (relative
  * to the repository root, where make runs).  GRANULA_BENCH_STEPS overrides
  * the 10,000 steps (e.g. 500 for a quick look); GRANULA_BENCH_REPEAT runs
- * each case several times and reports the best (the machine is shared). */
+ * each case several times and reports the best (the machine is shared).
+ * GRANULA_BENCH_ENERGY=0 runs every case with the energy bookkeeping off
+ * (granula_particles_set_energy_tracking; default on, the library's
+ * default); the last line always gives the flowing column, rolling on, one
+ * thread, with it off. */
 #include "granula.h"
 
 #include <math.h>
@@ -96,7 +100,7 @@ typedef struct {
  * thesis's linear law, K_n = 3e7, K_s = 2.7e7, tan 30 deg, beta = 1,
  * eta = 0.1 (or 0: rolling off), no damping; g = -981 m/s^2 along z;
  * dt = 1e-7 s. */
-static result run(const scene *s, double x_right, int threads, int rolling, long steps, double skin) {
+static result run(const scene *s, double x_right, int threads, int rolling, long steps, double skin, int energy) {
   granula_ctx *ctx;
   granula_ctx_create(NULL, NULL, &ctx);
   CHECK(granula_ctx_set_threads(ctx, threads));
@@ -117,6 +121,7 @@ static result run(const scene *s, double x_right, int threads, int rolling, long
   CHECK(granula_particles_set_gravity(ps, g));
   CHECK(granula_particles_set_timestep(ps, 1e-7));
   if (skin > 0) CHECK(granula_particles_set_skin(ps, skin));
+  CHECK(granula_particles_set_energy_tracking(ps, energy));
   int w;
   double p0[3] = {0, 0, 0}, nx[3] = {1, 0, 0}, p1[3] = {x_right, 0, 0}, mx[3] = {-1, 0, 0};
   double pz[3] = {0, 0, 0.12}, nz[3] = {0, 0, 1}, mz[3] = {0, 0, -1};
@@ -157,10 +162,12 @@ int main(int argc, char **argv) {
   int repeat = getenv("GRANULA_BENCH_REPEAT") ? atoi(getenv("GRANULA_BENCH_REPEAT")) : 1;
   double skin = getenv("GRANULA_BENCH_SKIN") ? atof(getenv("GRANULA_BENCH_SKIN")) : 0.0;
   const char *only = getenv("GRANULA_BENCH_ONLY"); /* e.g. "flow" or "flow-roll-1" */
+  const int energy = getenv("GRANULA_BENCH_ENERGY") ? atoi(getenv("GRANULA_BENCH_ENERGY")) != 0 : 1;
   if (steps < 1 || repeat < 1) return 1;
   const char *files[2] = {"column20k_flow.txt", "column20k_packed.txt"};
   const double xr[2] = {0.12, 0.04};
-  printf("granula %s DEM bench: %ld steps per case, best of %d; ns per particle-step\n", granula_version_string(), steps, repeat);
+  printf("granula %s DEM bench: %ld steps per case, best of %d; ns per particle-step; energy tracking %s\n",
+         granula_version_string(), steps, repeat, energy ? "on" : "off");
   printf("%-8s %-8s %3s %9s %9s %9s %8s | split %%: %5s %5s %5s | %6s %6s %5s\n", "state", "rolling", "thr", "ns/p-step",
          "cpu-ns", "B/particle", "speedup", "neigh", "contact", "integ", "pairs/p", "cont/p", "rebld");
   for (int f = 0; f < 2; f++) {
@@ -179,7 +186,7 @@ int main(int argc, char **argv) {
         if (only && !strstr(tag, only)) continue;
         result best = {0};
         for (int k = 0; k < repeat; k++) {
-          result r = run(&s, xr[f], thr, roll, steps, skin);
+          result r = run(&s, xr[f], thr, roll, steps, skin, energy);
           if (k == 0 || r.ns < best.ns) best = r;
         }
         if (thr == 1) ns1 = best.ns;
@@ -191,6 +198,15 @@ int main(int argc, char **argv) {
                best.rebuilds);
         fflush(stdout);
       }
+    }
+    if (f == 0 && energy && (!only || strstr(only, "noenergy"))) {
+      result best = {0};
+      for (int k = 0; k < repeat; k++) {
+        result r = run(&s, xr[f], 1, 1, steps, skin, 0);
+        if (k == 0 || r.ns < best.ns) best = r;
+      }
+      printf("(flow, rolling on, 1 thread, energy tracking off: %.1f ns, cpu %.1f ns per particle-step)\n", best.ns,
+             best.cpu_ns);
     }
     free(s.pos);
     free(s.vel);

@@ -53,7 +53,7 @@ typedef struct {
 /* The law on lanes [t, t + GR_VW) of a batch; the same operations in the
  * same order as the scalar law of gr_tangential / gr_rolling_step. */
 GR_INLINE void linear_lanes(lin_batch *restrict B, int t, double dt, const gr_pair *restrict P, const int ROLL,
-                             const int DAMP, const int UNI) {
+                             const int DAMP, const int UNI, const int EN) {
   const gr_vd dx = GR_VLOAD(B->dx + t), dy = GR_VLOAD(B->dy + t), dz = GR_VLOAD(B->dz + t);
   const gr_vd ri = GR_VLOAD(B->ri + t), rj = GR_VLOAD(B->rj + t);
   const gr_vd rsum = ri + rj;
@@ -113,8 +113,9 @@ GR_INLINE void linear_lanes(lin_batch *restrict B, int t, double dt, const gr_pa
     const gr_vd dfx = -cnv * nx - ct * pvtx, dfy = -cnv * ny - ct * pvty, dfz = -cnv * nz - ct * pvtz;
     const gr_vd ox = gr_vsel(th, GR_VLOAD(B->hdx + t), zero), oy = gr_vsel(th, GR_VLOAD(B->hdy + t), zero),
                 oz = gr_vsel(th, GR_VLOAD(B->hdz + t), zero);
-    GR_VSTORE(B->ddamp + t,
-              0.5 * dt * ((ox + dfx) * (vn * nx + vtx) + (oy + dfy) * (vn * ny + vty) + (oz + dfz) * (vn * nz + vtz)));
+    if (EN)
+      GR_VSTORE(B->ddamp + t,
+                0.5 * dt * ((ox + dfx) * (vn * nx + vtx) + (oy + dfy) * (vn * ny + vty) + (oz + dfz) * (vn * nz + vtz)));
     GR_VSTORE(B->dox + t, dfx);
     GR_VSTORE(B->doy + t, dfy);
     GR_VSTORE(B->doz + t, dfz);
@@ -128,7 +129,7 @@ GR_INLINE void linear_lanes(lin_batch *restrict B, int t, double dt, const gr_pa
     const gr_vd ux = gx + ct * pvtx, uy = gy + ct * pvty, uz = gz + ct * pvtz;
     const gr_vd d = -0.5 * dt * ((s0x + ux) * vtx + (s0y + uy) * vty + (s0z + uz) * vtz) -
                     ((ux * ux + uy * uy + uz * uz) - (s0x * s0x + s0y * s0y + s0z * s0z)) / (2.0 * ks);
-    GR_VSTORE(B->dslip + t, gr_vsel(slide, d, zero));
+    if (EN) GR_VSTORE(B->dslip + t, gr_vsel(slide, d, zero));
     ftx = gr_vsel(slide, gx, ftx);
     fty = gr_vsel(slide, gy, fty);
     ftz = gr_vsel(slide, gz, ftz);
@@ -164,7 +165,7 @@ GR_INLINE void linear_lanes(lin_batch *restrict B, int t, double dt, const gr_pa
     const gr_vd cxr = X * sc, cyr = Y * sc, czr = Z * sc;
     const gr_vd d = -0.5 * ((mx + cxr) * qx + (my + cyr) * qy + (mz + czr) * qz) -
                     ((cxr * cxr + cyr * cyr + czr * czr) - (mx * mx + my * my + mz * mz)) / (2.0 * kr);
-    GR_VSTORE(B->droll + t, gr_vsel(cap, d, zero));
+    if (EN) GR_VSTORE(B->droll + t, gr_vsel(cap, d, zero));
     X = gr_vsel(cap, cxr, X);
     Y = gr_vsel(cap, cyr, Y);
     Z = gr_vsel(cap, czr, Z);
@@ -191,8 +192,8 @@ GR_INLINE void linear_flush(lin_batch *restrict B, int nb, double dt, gr_worker 
                             double *restrict hsout, double *restrict hrout, double *restrict hdout,
                             double *restrict re, unsigned char *restrict rfl,
                             const int32_t *restrict rpos, const gr_pair *restrict P, const int ROLL, const int DAMP,
-                            const int UNI) {
-  for (int t = 0; t < nb; t += GR_VW) linear_lanes(B, t, dt, P, ROLL, DAMP, UNI);
+                            const int UNI, const int EN) {
+  for (int t = 0; t < nb; t += GR_VW) linear_lanes(B, t, dt, P, ROLL, DAMP, UNI, EN);
   for (int t = 0; t < nb; t++) {
     const int64_t i = B->i[t], k = B->k[t];
     if (B->bad[t] && wk->bad_slot < 0) {
@@ -209,11 +210,13 @@ GR_INLINE void linear_flush(lin_batch *restrict B, int nb, double dt, gr_worker 
     o8[3] += B->tix[t];
     o8[4] += B->tiy[t];
     o8[5] += B->tiz[t];
-    double d = o8[6];
-    if (DAMP) d -= B->ddamp[t];
-    d += B->dslip[t];
-    if (ROLL) d += B->droll[t];
-    o8[6] = d;
+    if (EN) {
+      double d = o8[6];
+      if (DAMP) d -= B->ddamp[t];
+      d += B->dslip[t];
+      if (ROLL) d += B->droll[t];
+      o8[6] = d;
+    }
     hsout[3 * k] = B->sox[t];
     hsout[3 * k + 1] = B->soy[t];
     hsout[3 * k + 2] = B->soz[t];
@@ -241,7 +244,8 @@ GR_INLINE void linear_flush(lin_batch *restrict B, int nb, double dt, gr_worker 
 
 /* Walls of owner i (scalar): same laws, partner of infinite mass and
  * radius; added to the owner's sums after its pairs. */
-GR_INLINE void linear_walls(granula_particles *ps, int64_t i, gr_worker *wk, const int ROLL, const int DAMP) {
+GR_INLINE void linear_walls(granula_particles *ps, int64_t i, gr_worker *wk, const int ROLL, const int DAMP,
+                            const int EN) {
   GR_CONTACT_LOCALS(ps, ROLL, DAMP);
   (void)pj, (void)pf, (void)tin, (void)tout, (void)hsin, (void)hsout, (void)hrin, (void)hrout, (void)re, (void)rfl,
       (void)rpos, (void)hdin, (void)hdout;
@@ -252,12 +256,14 @@ GR_INLINE void linear_walls(granula_particles *ps, int64_t i, gr_worker *wk, con
   const gr_pair *restrict row = pt + (int64_t)mat[i] * nm;
   double *restrict o8 = own + 8 * i;
   double fx = o8[0], fy = o8[1], fz = o8[2], tx = o8[3], ty = o8[4], tz = o8[5], diss = o8[6], wwork = 0;
+  double nodiss = 0; /* !EN: the dissipation of the walls goes here and is dropped */
+  double *restrict dacc = EN ? &diss : &nodiss;
   for (int64_t k = wf[i]; k < wf[i + 1]; k++) {
     const gr_wall *restrict wl = walls + wj[k];
     const double nx = wl->n[0], ny = wl->n[1], nz = wl->n[2];
     const double d = (xi - wl->pcur[0]) * nx + (yi - wl->pcur[1]) * ny + (zi - wl->pcur[2]) * nz;
     if (d >= ri) {
-      if (wtin[k]) {
+      if (EN && wtin[k]) {
         const double nn[3] = {nx, ny, nz};
         const double vr[3] = {vix - wl->v[0], viy - wl->v[1], viz - wl->v[2]};
         const double arm[3] = {ri * wix, ri * wiy, ri * wiz};
@@ -300,7 +306,7 @@ GR_INLINE void linear_walls(granula_particles *ps, int64_t i, gr_worker *wk, con
     if (DAMP) ct = p->ct * sm;
     gr_tangential(DAMP, wtin[k], whsin + 3 * k, whsout + 3 * k, DAMP ? whdin + 3 * k : NULL,
                   DAMP ? whdout + 3 * k : NULL, nx, ny, nz, vn, vtx, vty, vtz, pvtx, pvty, pvtz, p->ks, ct, cnv,
-                  p->mu * fne, dt, ft, &diss);
+                  p->mu * fne, dt, ft, dacc);
     const double ftx = ft[0], fty = ft[1], ftz = ft[2];
     wtout[k] = 1;
     const double cx = ny * ftz - nz * fty, cy = nz * ftx - nx * ftz, cz = nx * fty - ny * ftx;
@@ -310,8 +316,8 @@ GR_INLINE void linear_walls(granula_particles *ps, int64_t i, gr_worker *wk, con
     tz -= ri * cz;
     if (ROLL) {
       double mr[3];
-      diss += gr_rolling_step(wtin[k], whrin + 3 * k, whrout + 3 * k, nx, ny, nz, wix, wiy, wiz, dt,
-                              p->beta_ks * ri * ri, p->eta * ri * fne, mr);
+      *dacc += gr_rolling_step(wtin[k], whrin + 3 * k, whrout + 3 * k, nx, ny, nz, wix, wiy, wiz, dt,
+                               p->beta_ks * ri * ri, p->eta * ri * fne, mr);
       tx += mr[0];
       ty += mr[1];
       tz += mr[2];
@@ -332,6 +338,7 @@ GR_INLINE void linear_walls(granula_particles *ps, int64_t i, gr_worker *wk, con
   o8[5] = tz;
   o8[6] = diss;
   o8[7] = wwork;
+  (void)nodiss;
 }
 
 /* Append touching pair k (owner i, partner j, geometry from the filter) to
@@ -406,7 +413,7 @@ GR_INLINE void linear_append(lin_batch *restrict B, int nb, int64_t k, int64_t i
  * scalar kernel); then the batch is flushed and the walls of the block's
  * owners are added. */
 GR_INLINE void linear_range_u(granula_particles *ps, int64_t begin, int64_t end, gr_worker *wk, const int ROLL,
-                              const int DAMP, const int UNI) {
+                              const int DAMP, const int UNI, const int EN) {
   GR_CONTACT_LOCALS(ps, ROLL, DAMP);
   (void)wj, (void)wtin, (void)wtout, (void)whsin, (void)whsout, (void)whrin, (void)whrout, (void)wre, (void)walls,
       (void)whdin, (void)whdout;
@@ -446,7 +453,7 @@ GR_INLINE void linear_range_u(granula_particles *ps, int64_t begin, int64_t end,
                                            0x01000000u, 0x01000001u, 0x01000100u, 0x01000101u,
                                            0x01010000u, 0x01010001u, 0x01010100u, 0x01010101u};
         memcpy(tout + k0, &bytes[touch & 0xFu], 4);
-        if (GR_FW == 4 && opened) {
+        if (GR_FW == 4 && EN && opened) {
           for (unsigned m = opened; m; m &= m - 1) {
             const int l = GR_CTZ(m);
             const int64_t k = k0 + l, i = pown[k], j = pj[k];
@@ -466,7 +473,7 @@ GR_INLINE void linear_range_u(granula_particles *ps, int64_t begin, int64_t end,
         for (int l = 0; l < cnt; l++) {
           const int64_t k = k0 + l;
           const int t = (touch >> l) & 1u;
-          if (!t && tin[k]) {
+          if (EN && !t && tin[k]) {
             const int64_t i = pown[k], j = pj[k];
             const double r2 = g.r2[l], rr = sqrt(r2), ri = g.ri[l], rj = g.rj[l], rsum = ri + rj;
             const double dx = g.dx[l], dy = g.dy[l], dz = g.dz[l];
@@ -485,7 +492,7 @@ GR_INLINE void linear_range_u(granula_particles *ps, int64_t begin, int64_t end,
       for (unsigned m = touch; m; m &= m - 1) {
         const int l = GR_FW == 4 ? GR_CTZ(m) : 0;
         if (nb == GR_LB) {
-          linear_flush(&B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, pt, ROLL, DAMP, UNI);
+          linear_flush(&B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, pt, ROLL, DAMP, UNI, EN);
           nb = 0;
         }
         const int64_t k = k0 + l, i = pown[k], j = pj[k];
@@ -494,24 +501,36 @@ GR_INLINE void linear_range_u(granula_particles *ps, int64_t begin, int64_t end,
         nb++;
       }
     }
-    linear_flush(&B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, pt, ROLL, DAMP, UNI);
+    linear_flush(&B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, pt, ROLL, DAMP, UNI, EN);
     for (int64_t s = ib; s < ie; s++) {
       if (wf[s] == wf[s + 1])
         own[8 * s + 7] = 0; /* no wall in reach */
       else
-        linear_walls(ps, s, wk, ROLL, DAMP);
+        linear_walls(ps, s, wk, ROLL, DAMP, EN);
     }
     ib = ie;
   }
 }
 
-/* UNI: one material, the pair parameters are the same for every pair */
+/* UNI: one material, the pair parameters are the same for every pair.
+ * EN: energy bookkeeping (granula_particles_set_energy_tracking); without
+ * it the dissipation terms (slip, rolling cap, dampers, contacts that
+ * open) are not evaluated and own[8 i + 6] stays 0.  Forces, springs and
+ * damping histories are computed identically in both variants. */
 GR_INLINE void linear_range(granula_particles *ps, int64_t begin, int64_t end, gr_worker *wk, const int ROLL,
                             const int DAMP) {
-  if (ps->nmat_table == 1)
-    linear_range_u(ps, begin, end, wk, ROLL, DAMP, 1);
-  else
-    linear_range_u(ps, begin, end, wk, ROLL, DAMP, 0);
+  const int uni = ps->nmat_table == 1, en = !ps->energy_off;
+  if (uni) {
+    if (en)
+      linear_range_u(ps, begin, end, wk, ROLL, DAMP, 1, 1);
+    else
+      linear_range_u(ps, begin, end, wk, ROLL, DAMP, 1, 0);
+  } else {
+    if (en)
+      linear_range_u(ps, begin, end, wk, ROLL, DAMP, 0, 1);
+    else
+      linear_range_u(ps, begin, end, wk, ROLL, DAMP, 0, 0);
+  }
 }
 
 static void k_plain(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) { linear_range(ps, b, e, w, 0, 0); }
@@ -522,4 +541,13 @@ static void k_roll_damp(granula_particles *ps, int64_t b, int64_t e, gr_worker *
 gr_pair_kernel granula__linear_kernel(int rolling, int damping) {
   if (rolling) return damping ? k_roll_damp : k_roll;
   return damping ? k_damp : k_plain;
+}
+
+int granula_particles_set_energy_tracking(granula_particles *ps, int on) {
+  if (!ps) return GRANULA_E_INVALID;
+  if (on != 0 && on != 1)
+    return granula__error(ps->ctx, GRANULA_E_INVALID, "granula_particles_set_energy_tracking: on = %d must be 0 or 1",
+                          on);
+  ps->energy_off = !on;
+  return GRANULA_OK;
 }

@@ -111,6 +111,7 @@ struct granula_particles {
   int nmat_table;
   gr_pair *pair;      /* nmat x nmat, row major */
   int use_rolling, use_damping;
+  int energy_off; /* granula_particles_set_energy_tracking(ps, 0): the linear kernels skip dissipation */
   gr_pair_kernel kernel;
   double skin, cutoff_max; /* skin; max interaction distance 2 R_max + skin */
   double dt_crit;
