@@ -363,7 +363,7 @@ GR_INLINE void linear_append(lin_batch *restrict B, int nb, int64_t k, int64_t i
   B->wjx[nb] = w[3 * j];
   B->wjy[nb] = w[3 * j + 1];
   B->wjz[nb] = w[3 * j + 2];
-  B->th[nb] = tin[k] ? GR_VTRUE : 0;
+  B->th[nb] = -(long long)(tin[k] != 0); /* GR_VTRUE or 0 */
   B->hsx[nb] = hsin[3 * k];
   B->hsy[nb] = hsin[3 * k + 1];
   B->hsz[nb] = hsin[3 * k + 2];
@@ -426,7 +426,7 @@ GR_INLINE void linear_range_u(granula_particles *ps, int64_t begin, int64_t end,
     while (ie < end && pf[ie + 1] - pf[ib] <= GR_LB) ie++;
     for (int64_t s = ib; s < ie; s++) {
       double *restrict o8 = own + 8 * s;
-      o8[0] = o8[1] = o8[2] = o8[3] = o8[4] = o8[5] = o8[6] = 0;
+      o8[0] = o8[1] = o8[2] = o8[3] = o8[4] = o8[5] = o8[6] = o8[7] = 0;
     }
     int nb = 0;
     const int64_t kb = pf[ib], ke = pf[ie];
@@ -502,12 +502,9 @@ GR_INLINE void linear_range_u(granula_particles *ps, int64_t begin, int64_t end,
       }
     }
     linear_flush(&B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, pt, ROLL, DAMP, UNI, EN);
-    for (int64_t s = ib; s < ie; s++) {
-      if (wf[s] == wf[s + 1])
-        own[8 * s + 7] = 0; /* no wall in reach */
-      else
-        linear_walls(ps, s, wk, ROLL, DAMP, EN);
-    }
+    if (wf[ib] != wf[ie]) /* some owner of the block has a wall in reach */
+      for (int64_t s = ib; s < ie; s++)
+        if (wf[s] != wf[s + 1]) linear_walls(ps, s, wk, ROLL, DAMP, EN);
     ib = ie;
   }
 }

@@ -351,14 +351,15 @@ static void remove_lost(granula_particles *ps, unsigned char *keep) {
 }
 
 /* Task partition of the owned particles, contiguous ranges with balanced
- * kernel cost.  The cost model comes from instruction counts of the linear
- * kernel (callgrind, flowing column): about 34 instructions per owner, 21
- * per listed pair (distance filter) and 130 per touching pair (law and
- * scatter); wall pairs are scalar, ~150 when touching.  In units of 1/5 of
- * a listed pair: 8 per owner, 5 per pair, 30 per pair that overlaps at the
- * current positions, 5 per listed wall and 30 per touching one.  Only
- * the speed depends on it: every owner's arithmetic is the same for any
- * partition. */
+ * kernel cost.  Weights (units of a few instructions): 8 per owner, 5 per
+ * listed pair (the distance filter), +30 per pair that overlaps at the
+ * current positions (append, law, scatter), 5 per listed wall and +30 per
+ * touching one; chosen so that the two threads of the flowing-column bench
+ * execute the same number of instructions in the kernel (callgrind
+ * --separate-threads: 584M against 576M over 200 steps; the pair-count
+ * partition gave 702M against 440M, the dense lower half holding most
+ * contacts).  Only the speed depends on it: every owner's arithmetic is the
+ * same for any partition. */
 void granula__partition(granula_particles *ps);
 void granula__partition(granula_particles *ps) {
   int T = granula__threads(ps->ctx);
