@@ -212,6 +212,7 @@ _PROTOTYPES = {
     'granula_particles_set_gravity': ('int', ('h', 'double*', )),
     'granula_particles_set_box': ('int', ('h', 'double*', 'double*', 'int*', )),
     'granula_particles_set_skin': ('int', ('h', 'double', )),
+    'granula_particles_set_energy_tracking': ('int', ('h', 'int', )),
     'granula_particles_add_material': ('int', ('h', 'int*', )),
     'granula_particles_set_material': ('int', ('h', 'int', 'int', 'double', )),
     'granula_particles_get_material': ('int', ('h', 'int', 'int', 'double*', )),

@@ -73,14 +73,14 @@
 #if !defined(GR_NO_SIMD) && defined(__GNUC__) && defined(__AVX__)
 #include <immintrin.h>
 #define GR_VW 4
-typedef double gr_vd __attribute__((vector_size(32)));
-typedef long long gr_vm __attribute__((vector_size(32)));
+typedef double gr_vd __attribute__((vector_size(32), __may_alias__));
+typedef long long gr_vm __attribute__((vector_size(32), __may_alias__));
 GR_INLINE gr_vd gr_vsqrt(gr_vd a) { return (gr_vd)_mm256_sqrt_pd((__m256d)a); }
 #elif !defined(GR_NO_SIMD) && defined(__GNUC__) && defined(__SSE2__)
 #include <emmintrin.h>
 #define GR_VW 2
-typedef double gr_vd __attribute__((vector_size(16)));
-typedef long long gr_vm __attribute__((vector_size(16)));
+typedef double gr_vd __attribute__((vector_size(16), __may_alias__));
+typedef long long gr_vm __attribute__((vector_size(16), __may_alias__));
 GR_INLINE gr_vd gr_vsqrt(gr_vd a) { return (gr_vd)_mm_sqrt_pd((__m128d)a); }
 #else
 #define GR_VW 1

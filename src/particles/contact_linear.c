@@ -124,11 +124,15 @@ GR_INLINE void linear_lanes(lin_batch *restrict B, int t, double dt, const gr_pa
     const gr_vd cap = (UNI ? gr_vbcast(P->mu) : GR_VLOAD(B->mu + t)) * fne;
     const gr_vd ft2 = ftx * ftx + fty * fty + ftz * ftz;
     const gr_vm slide = ft2 > cap * cap;
-    const gr_vd sc = cap / gr_vsqrt(ft2);
+    /* divisors of the lanes that do not slide are replaced by 1: the
+     * selected lanes are unchanged and no lane divides by zero (no FP
+     * exception flag that the scalar law would not raise) */
+    const gr_vd one = zero + 1.0;
+    const gr_vd sc = cap / gr_vsqrt(gr_vsel(slide, ft2, one));
     const gr_vd gx = ftx * sc, gy = fty * sc, gz = ftz * sc;
     const gr_vd ux = gx + ct * pvtx, uy = gy + ct * pvty, uz = gz + ct * pvtz;
     const gr_vd d = -0.5 * dt * ((s0x + ux) * vtx + (s0y + uy) * vty + (s0z + uz) * vtz) -
-                    ((ux * ux + uy * uy + uz * uz) - (s0x * s0x + s0y * s0y + s0z * s0z)) / (2.0 * ks);
+                    ((ux * ux + uy * uy + uz * uz) - (s0x * s0x + s0y * s0y + s0z * s0z)) / gr_vsel(slide, 2.0 * ks, one);
     if (EN) GR_VSTORE(B->dslip + t, gr_vsel(slide, d, zero));
     ftx = gr_vsel(slide, gx, ftx);
     fty = gr_vsel(slide, gy, fty);
@@ -161,10 +165,11 @@ GR_INLINE void linear_lanes(lin_batch *restrict B, int t, double dt, const gr_pa
     gr_vd X = mx - kr * qx, Y = my - kr * qy, Z = mz - kr * qz;
     const gr_vd m2 = X * X + Y * Y + Z * Z;
     const gr_vm cap = m2 > mp * mp;
-    const gr_vd sc = mp / gr_vsqrt(m2);
+    const gr_vd one = zero + 1.0;
+    const gr_vd sc = mp / gr_vsqrt(gr_vsel(cap, m2, one));
     const gr_vd cxr = X * sc, cyr = Y * sc, czr = Z * sc;
     const gr_vd d = -0.5 * ((mx + cxr) * qx + (my + cyr) * qy + (mz + czr) * qz) -
-                    ((cxr * cxr + cyr * cyr + czr * czr) - (mx * mx + my * my + mz * mz)) / (2.0 * kr);
+                    ((cxr * cxr + cyr * cyr + czr * czr) - (mx * mx + my * my + mz * mz)) / gr_vsel(cap, 2.0 * kr, one);
     if (EN) GR_VSTORE(B->droll + t, gr_vsel(cap, d, zero));
     X = gr_vsel(cap, cxr, X);
     Y = gr_vsel(cap, cyr, Y);
@@ -419,7 +424,10 @@ GR_INLINE void linear_range_u(granula_particles *ps, int64_t begin, int64_t end,
       (void)whdin, (void)whdout;
   const int32_t *restrict pown = ps->pown;
   _Alignas(64) lin_batch B;
-  memset(&B, 0, sizeof B); /* lanes past a batch's end read finite values */
+  /* lanes past a batch's end compute on stale entries of earlier batches
+   * (finite) or on this benign start: unit distance, unit mass sum */
+  memset(&B, 0, sizeof B);
+  for (int t = 0; t < GR_LB; t++) B.dx[t] = B.ri[t] = B.rj[t] = B.msum[t] = 1.0;
   int64_t ib = begin;
   while (ib < end) {
     int64_t ie = ib + 1;
