@@ -110,14 +110,16 @@ static const gr_carry *carry_find(const granula_particles *ps, int64_t mask, int
 /* ------------------------------------------------------------------ storage */
 
 static int grow_pairs(granula_particles *ps, int64_t need) {
-  void **arr[12] = {(void **)&ps->pj,      (void **)&ps->touch[0], (void **)&ps->touch[1], (void **)&ps->hs[0],
+  void **arr[13] = {(void **)&ps->pj,      (void **)&ps->touch[0], (void **)&ps->touch[1], (void **)&ps->hs[0],
                     (void **)&ps->hs[1],   (void **)&ps->rreact,   (void **)&ps->rflag,    (void **)&ps->hr[0],
-                    (void **)&ps->hr[1],   (void **)&ps->hd[0],    (void **)&ps->hd[1],    (void **)&ps->revpos};
-  size_t el[12] = {sizeof(int32_t),    1, 1, 3 * sizeof(double), 3 * sizeof(double), 6 * sizeof(double), 1,
-                   3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), sizeof(int32_t)};
-  int on[12] = {1, 1, 1, 1, 1, 1, 1, ps->use_rolling, ps->use_rolling, ps->use_damping, ps->use_damping, 1};
+                    (void **)&ps->hr[1],   (void **)&ps->hd[0],    (void **)&ps->hd[1],    (void **)&ps->revpos,
+                    (void **)&ps->pown};
+  size_t el[13] = {sizeof(int32_t),    1, 1, 3 * sizeof(double), 3 * sizeof(double), 6 * sizeof(double), 1,
+                   3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), 3 * sizeof(double), sizeof(int32_t),
+                   sizeof(int32_t)};
+  int on[13] = {1, 1, 1, 1, 1, 1, 1, ps->use_rolling, ps->use_rolling, ps->use_damping, ps->use_damping, 1, 1};
   int complete = ps->pj != NULL;
-  for (int i = 0; i < 12; i++) {
+  for (int i = 0; i < 13; i++) {
     if (!on[i] && *arr[i]) {
       granula__free(ps->ctx, *arr[i]);
       *arr[i] = NULL;
@@ -128,7 +130,7 @@ static int grow_pairs(granula_particles *ps, int64_t need) {
   int64_t nc = ps->cap_pairs > 0 ? ps->cap_pairs : 1024;
   while (nc < need) nc = nc + nc / 4 + 1024;
   if (nc > INT32_MAX) return GRANULA_E_NOMEM;
-  for (int i = 0; i < 12; i++) {
+  for (int i = 0; i < 13; i++) {
     if (!on[i]) continue;
     void *q = granula__realloc(ps->ctx, *arr[i], (size_t)nc * el[i]);
     if (!q) return GRANULA_E_NOMEM;
@@ -320,6 +322,7 @@ static void rows_fn(void *arg, int64_t begin, int64_t end, int worker) {
       ps->pfirst[i] = np;
       continue;
     }
+    for (int64_t u = a; u < np; u++) ps->pown[u] = (int32_t)i;
     /* deterministic order inside the row: ascending partner slot */
     for (int64_t u = a + 1; u < np; u++) {
       const int32_t v = pj[u];
@@ -355,23 +358,56 @@ static void remove_lost(granula_particles *ps, unsigned char *keep) {
   }
 }
 
-/* Task partition of the owned particles with balanced pair counts. */
+/* Task partition of the owned particles, contiguous ranges with balanced
+ * kernel cost.  Weights (units of a few instructions): 8 per owner, 5 per
+ * listed pair (the distance filter), +30 per pair that overlaps at the
+ * current positions (append, law, scatter), 5 per listed wall and +30 per
+ * touching one; chosen so that the two threads of the flowing-column bench
+ * execute the same number of instructions in the kernel (callgrind
+ * --separate-threads: 584M against 576M over 200 steps; the pair-count
+ * partition gave 702M against 440M, the dense lower half holding most
+ * contacts).  Only the speed depends on it: every owner's arithmetic is the
+ * same for any partition. */
 void granula__partition(granula_particles *ps);
 void granula__partition(granula_particles *ps) {
   int T = granula__threads(ps->ctx);
   if (T > GR_MAXWORKERS) T = GR_MAXWORKERS;
   if (T < 1) T = 1;
   ps->ntasks = T;
-  int64_t n = ps->nlocal;
-  double total = (double)ps->npairs + 2.0 * (double)n;
+  const int64_t n = ps->nlocal;
   ps->task_first[0] = 0;
-  int64_t s = 0;
-  for (int t = 1; t < T; t++) {
-    double target = total * t / T;
-    while (s < n && (double)ps->pfirst[s] + 2.0 * (double)s < target) s++;
-    ps->task_first[t] = s;
-  }
   ps->task_first[T] = n;
+  if (T == 1 || n == 0) return;
+  const double *x = ps->x[ps->cur];
+  double total = 0;
+  for (int pass = 0; pass < 2; pass++) {
+    double acc = 0;
+    int task = 1;
+    for (int64_t s = 0; s < n; s++) {
+      double c = 8;
+      if (ps->list_valid) {
+        c += 5.0 * (double)(ps->pfirst[s + 1] - ps->pfirst[s]) + 5.0 * (double)(ps->wfirst[s + 1] - ps->wfirst[s]);
+        for (int64_t k = ps->pfirst[s]; k < ps->pfirst[s + 1]; k++) {
+          const int64_t j = ps->pj[k];
+          const double dx = x[4 * s] - x[4 * j], dy = x[4 * s + 1] - x[4 * j + 1], dz = x[4 * s + 2] - x[4 * j + 2];
+          const double rs = x[4 * s + 3] + x[4 * j + 3];
+          if (dx * dx + dy * dy + dz * dz < rs * rs) c += 30.0;
+        }
+        for (int64_t k = ps->wfirst[s]; k < ps->wfirst[s + 1]; k++) {
+          const gr_wall *wl = &ps->wall[ps->wj[k]];
+          const double d = (x[4 * s] - wl->p_build[0]) * wl->n[0] + (x[4 * s + 1] - wl->p_build[1]) * wl->n[1] +
+                           (x[4 * s + 2] - wl->p_build[2]) * wl->n[2];
+          if (d < x[4 * s + 3]) c += 30.0;
+        }
+      }
+      if (pass == 1)
+        while (task < T && acc >= total * task / T) ps->task_first[task++] = s;
+      acc += c;
+    }
+    if (pass == 0) total = acc;
+    else
+      while (task < T) ps->task_first[task++] = n;
+  }
 }
 
 int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {

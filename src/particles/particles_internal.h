@@ -112,6 +112,7 @@ struct granula_particles {
   int nmat_table;
   gr_pair *pair;      /* nmat x nmat, row major */
   int use_rolling, use_damping;
+  int energy_off; /* granula_particles_set_energy_tracking(ps, 0): the linear kernels skip dissipation */
   gr_pair_kernel kernel;
   double skin, cutoff_max; /* skin; max interaction distance 2 R_max + skin */
   double dt_crit;
@@ -180,6 +181,7 @@ struct granula_particles {
   int64_t npairs, cap_pairs;
   int64_t *pfirst;     /* nlocal + 1 */
   int32_t *pj;         /* partner slot (local or ghost) */
+  int32_t *pown;       /* owner slot of each pair (the kernels walk the pairs of a block flat) */
   unsigned char *touch[2];
   double *hs[2];       /* 3 per pair tangential spring force on the owner */
   double *hr[2];       /* 3 per pair rolling moment on the owner (only if rolling) */
