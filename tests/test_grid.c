@@ -930,6 +930,123 @@ START_TEST(config_queries) {
 }
 END_TEST
 
+/* ------------------------------------------------------------ time-step independence */
+
+/* Darcy column with porosity alternating 0.4 / 0.7 from cell to cell
+ * (cell-to-cell variation as in a coarse grid over a sphere lattice): a
+ * velocity inlet at the bottom (superficial q), a pressure outlet (p = 0)
+ * on top, no gravity, beta = B / n per cell.  In the steady state every face
+ * carries n_f w_f = q (1-D continuity); an interior face gives the drop
+ *   p_W - p_E = q h (beta_W / n_W^2 + beta_E / n_E^2) / 2
+ * (the face resistance of momentum.c) and the half cell under the outlet
+ * beta_N q h / (2 n_N^2), so the bottom cell's pressure is
+ *   p_1 = q h (beta_1/n_1^2 / 2 + sum_{i>1} beta_i/n_i^2).
+ * Convection and viscosity add O(rho q / (h beta), mu / (h^2 beta)) ~ 1e-3
+ * relative near the boundary faces (u jumps there: n_f = 0.55 inside, n_N
+ * at the outlet face); tolerance 1e-2.  A consistent scheme's steady state
+ * does not depend on dt: the three steps, 5e-3 .. 5e-5 s (rho n/dt from
+ * 8e4 to 1e7 against beta ~ 2e4), must give the same p_1 to 1e-6 relative
+ * (the steady-state criterion is 1e-12 per 50 steps).  Before the fix the
+ * outlet face copied the adjacent face's a_P and HbyA, which put
+ * a_P (u_a - u_b) ~ rho n q (1/0.55 - 1/n_N) / dt into the outlet cell's
+ * pressure: p_1 was 0.63 / -1.8 / -34 x the Darcy value at these steps. */
+START_TEST(darcy_alternating_porosity_dt) {
+  int nz = 10;
+  double H = 0.1, h = H / nz, q = 1e-4, B = 1e4, rho = 1000.0, dts[3] = {5e-3, 5e-4, 5e-5}, p1[3];
+  double por[10], bet[10], ex = 0;
+  for (int k = 0; k < nz; k++) {
+    por[k] = k % 2 ? 0.7 : 0.4;
+    bet[k] = B / por[k];
+    ex += (k ? 1.0 : 0.5) * q * h * bet[k] / (por[k] * por[k]);
+  }
+  for (int r = 0; r < 3; r++) {
+    granula_ctx *c = gr_ctx();
+    granula_grid *g = mkgrid(c, 1, 1, nz, h, h, H);
+    periodic(c, g, 0);
+    periodic(c, g, 1);
+    double win[3] = {0, 0, q / por[0]};
+    GR_OK(c, granula_grid_set_bc(g, 4, GRANULA_BC_VELOCITY, win));
+    GR_OK(c, granula_grid_set_bc(g, 5, GRANULA_BC_PRESSURE, NULL));
+    GR_OK(c, granula_grid_set_fluid(g, rho, 1e-3));
+    GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
+    GR_OK(c, granula_grid_set(g, GRANULA_G_EXCHANGE, bet));
+    GR_OK(c, granula_grid_set_timestep(g, dts[r]));
+    int64_t ns = run_steady(c, g, 50, 1e-12, 200000);
+    double *p = field(g, GRANULA_G_PRESSURE, 1), *u = field(g, GRANULA_G_VELOCITY, 3);
+    p1[r] = p[0];
+    fprintf(stderr, "grid: alternating-porosity Darcy column dt %.0e: p_1 = %.6e Pa (Darcy %.6e, ratio %.6f) after %lld steps\n",
+            dts[r], p1[r], ex, p1[r] / ex, (long long)ns);
+    free(p);
+    free(u);
+    granula_grid_destroy(g);
+    granula_ctx_destroy(c);
+  }
+  for (int r = 0; r < 3; r++) {
+    ck_assert_msg(gr_reldiff(p1[r], ex) < 1e-2, "dt %g: p_1 %g, Darcy %g", dts[r], p1[r], ex);
+    ck_assert_msg(gr_reldiff(p1[r], p1[0]) < 1e-6, "dt %g: p_1 %g, at dt %g: %g", dts[r], p1[r], dts[0], p1[0]);
+  }
+}
+END_TEST
+
+/* Porosity changing in time next to an open top: a column with a closed
+ * bottom and a pressure face (p = 0) on top, no gravity; only the top
+ * cell's porosity grows, at the rate r, so fluid enters through the top
+ * face at n_b w_b = -r h (constant in time) and stands still below (u = 0
+ * on every interior face).  The half cell under the face balances the
+ * exchange, n_b (p_b - p_N) 2/h = -beta_N w_b (d(n_b w_b)/dt = 0), i.e.
+ *   p_N = (h / (2 n_b)) beta_N w_b,
+ * independent of dt.  Convection of the inflow momentum and viscous
+ * coupling to the resting face below add (rho r / 2 + mu n/h^2) / beta_N
+ * ~ 0.5 % (and shift the cells below by ~10 % of p_N); tolerance 2 % for
+ * p_N, and the three steps dt = 1e-3 .. 1e-5 s must agree to 1e-5 of p_N
+ * in p_N and in the bottom cell's pressure (the problem is unsteady: n_b
+ * changes by r dt / n = 2e-4 per step at 1e-3 s, and backward Euler's
+ * O(dt) error on the ~1 % convective share is ~2e-6; measured 1.5e-6 and
+ * 3.5e-6).  Before the fix the whole
+ * column shifted by ~ rho n_b w_b h / (2 n_b dt): p_N was -10 Pa at
+ * 1e-3 s against -0.2 Pa (a uniform offset ~ 1/dt). */
+START_TEST(open_top_porosity_change_dt) {
+  int nz = 8;
+  double H = 0.08, h = H / nz, rate = 0.1, B = 1e4, rho = 1000.0, dts[3] = {1e-3, 1e-4, 1e-5}, pn[3], pz[3];
+  for (int r = 0; r < 3; r++) {
+    double dt = dts[r], por[8], bet[8];
+    granula_ctx *c = gr_ctx();
+    granula_grid *g = mkgrid(c, 1, 1, nz, h, h, H);
+    periodic(c, g, 0);
+    periodic(c, g, 1);
+    GR_OK(c, granula_grid_set_bc(g, 5, GRANULA_BC_PRESSURE, NULL));
+    GR_OK(c, granula_grid_set_fluid(g, rho, 1e-3));
+    for (int k = 0; k < nz; k++) {
+      por[k] = 0.5;
+      bet[k] = B;
+    }
+    GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
+    GR_OK(c, granula_grid_set(g, GRANULA_G_EXCHANGE, bet));
+    GR_OK(c, granula_grid_set_timestep(g, dt));
+    int nsteps = (int)(0.02 / dt + 0.5); /* 0.02 s: n_N from 0.5 to 0.502 */
+    for (int s = 1; s <= nsteps; s++) {
+      por[nz - 1] = 0.5 + rate * s * dt;
+      GR_OK(c, granula_grid_set(g, GRANULA_G_POROSITY, por));
+      GR_OK(c, granula_grid_step(g, 1));
+    }
+    double *p = field(g, GRANULA_G_PRESSURE, 1), nb = por[nz - 1], wb = -rate * h / nb;
+    double ex = h / (2 * nb) * B * wb;
+    pn[r] = p[nz - 1];
+    pz[r] = p[0];
+    fprintf(stderr, "grid: open top, porosity rising in the top cell, dt %.0e: p_N = %.6e Pa (Darcy half cell %.6e), p_1 = %.6e Pa\n",
+            dt, pn[r], ex, pz[r]);
+    ck_assert_msg(fabs(pn[r] - ex) < 2e-2 * fabs(ex), "dt %g: p_N %g, expected %g", dt, pn[r], ex);
+    free(p);
+    granula_grid_destroy(g);
+    granula_ctx_destroy(c);
+  }
+  for (int r = 1; r < 3; r++) {
+    ck_assert_msg(fabs(pn[r] - pn[0]) < 1e-5 * fabs(pn[0]), "p_N %g at dt %g, %g at dt %g", pn[r], dts[r], pn[0], dts[0]);
+    ck_assert_msg(fabs(pz[r] - pz[0]) < 1e-5 * fabs(pn[0]), "p_1 %g at dt %g, %g at dt %g", pz[r], dts[r], pz[0], dts[0]);
+  }
+}
+END_TEST
+
 Suite *granula_suite_grid(void) {
   Suite *s = suite_create("grid");
   TCase *t = tcase_create("api");
@@ -954,6 +1071,8 @@ Suite *granula_suite_grid(void) {
   tcase_add_test(t, lid_driven_cavity);
   tcase_add_test(t, momentum_bookkeeping);
   tcase_add_test(t, threads_bitwise);
+  tcase_add_test(t, darcy_alternating_porosity_dt);
+  tcase_add_test(t, open_top_porosity_change_dt);
   suite_add_tcase(s, t);
   t = tcase_create("k_epsilon");
   tcase_set_timeout(t, 240);

@@ -152,11 +152,30 @@ static void assemble_rows(void *arg, int64_t rb, int64_t re, int w) {
   }
 }
 
-/* a_P on a pressure/outflow boundary face: that of the adjacent interior
- * face of the same component, or the local time + exchange term if the
- * axis has a single cell. */
+/* Pressure and outflow boundary faces have no control volume of their own.
+ * Their momentum equation is that of a half cell next to the boundary: its
+ * own time derivative rho (n_b u_b - n_b^old u_b^old) / dt, exchange
+ * beta_cell, gravity n_b rho g and source of the boundary cell (n_b = the
+ * cell's porosity), plus the convective and viscous part of the adjacent
+ * interior face of the same component (its a_P without the time and
+ * exchange terms, Y, and its neighbour sum and deferred corrections, X):
+ *   a_b = rho n_b / dt + beta_cell + Y_a,
+ *   a_b HbyA_b = rho n_b^old u_b^old / dt + n_b rho g + f_cell + X_a.
+ * The time terms cancel in a steady state, so the steady state does not
+ * depend on dt, and the velocity change that a porosity change next to the
+ * face produces is not amplified by rho n / dt into the pressure level; a
+ * fluid at rest stays exactly hydrostatic.  (The adjacent face's a_P and
+ * HbyA were copied before: a_P (u_adjacent - u_b) ~ rho n (u_a - u_b) / dt
+ * then entered the boundary cell's pressure, see docs/theory-fluid.md §3.)
+ * A single-cell axis has no adjacent face: X = Y = 0. */
+static inline double face_betaf(const granula_grid *g, int64_t c, int64_t sd) {
+  double nw = g->por[c - sd], ne = g->por[c], nf = 0.5 * (nw + ne);
+  return nf * nf * 0.5 * (g->beta[c - sd] / (nw * nw) + g->beta[c] / (ne * ne));
+}
+
 static void boundary_ap(granula_grid *g) {
   const int64_t *n = g->n, *s = g->s;
+  const double rho = g->rho, idt = 1.0 / g->dt;
   for (int d = 0; d < 3; d++) {
     if (g->periodic[d]) continue;
     int e1 = (d + 1) % 3, e2 = (d + 2) % 3;
@@ -169,10 +188,13 @@ static void boundary_ap(granula_grid *g) {
           int64_t base = q1 * s[e1] + q2 * s[e2];
           int64_t c = base + id * s[d];
           int64_t cell = base + (side ? n[d] : 1) * s[d];
-          if (n[d] >= 2)
-            g->ap[d][c] = g->ap[d][base + adj * s[d]];
-          else
-            g->ap[d][c] = g->rho * g->por[cell] / g->dt + g->beta[cell];
+          double a = rho * g->por[cell] * idt + g->beta[cell];
+          if (n[d] >= 2) {
+            int64_t ca = base + adj * s[d];
+            double na = 0.5 * (g->por[ca] + g->por[ca - s[d]]);
+            a += g->ap[d][ca] - rho * na * idt - face_betaf(g, ca, s[d]);
+          }
+          g->ap[d][c] = a;
         }
     }
   }
@@ -316,14 +338,17 @@ void granula__mom_hbya(granula_grid *g) {
             continue;
           }
           double nb = g->por[cell];
+          double num = g->rho * g->poro[cell] * g->uo[d][c] / g->dt + nb * g->rho * g->grav[d] + g->src[d][cell];
           if (n[d] >= 2) {
+            /* X_a = a_P HbyA - (time, gravity and source parts of b) at the adjacent face */
             int64_t ca = base + adj * s[d];
-            double na = 0.5 * (g->por[ca] + g->por[ca - s[d]]);
-            g->hb[d][c] = g->hb[d][ca] + (nb - na) * g->rho * g->grav[d] / g->ap[d][ca];
-          } else {
-            g->hb[d][c] = (g->rho * g->poro[cell] * g->uo[d][c] / g->dt + nb * g->rho * g->grav[d] + g->src[d][cell]) /
-                          g->ap[d][c];
+            double na = 0.5 * (g->por[ca] + g->por[ca - s[d]]), nao = 0.5 * (g->poro[ca] + g->poro[ca - s[d]]);
+            double xa = g->bm[d][ca] + nb_sum(g, d, ca, g->u[d]) -
+                        (g->rho * nao * g->uo[d][ca] / g->dt + na * g->rho * g->grav[d] +
+                         0.5 * (g->src[d][ca] + g->src[d][ca - s[d]]));
+            num += xa;
           }
+          g->hb[d][c] = num / g->ap[d][c];
         }
     }
   }
