@@ -949,7 +949,8 @@ END_TEST
  * (the steady-state criterion is 1e-12 per 50 steps).  Before the fix the
  * outlet face copied the adjacent face's a_P and HbyA, which put
  * a_P (u_a - u_b) ~ rho n q (1/0.55 - 1/n_N) / dt into the outlet cell's
- * pressure: p_1 was 0.63 / -1.8 / -34 x the Darcy value at these steps. */
+ * pressure: p_1 was 0.980 / 0.656 / -2.59 x the Darcy value at these steps
+ * (now 0.999977 at all three). */
 START_TEST(darcy_alternating_porosity_dt) {
   int nz = 10;
   double H = 0.1, h = H / nz, q = 1e-4, B = 1e4, rho = 1000.0, dts[3] = {5e-3, 5e-4, 5e-5}, p1[3];
@@ -981,6 +982,8 @@ START_TEST(darcy_alternating_porosity_dt) {
     granula_grid_destroy(g);
     granula_ctx_destroy(c);
   }
+  fprintf(stderr, "grid: alternating-porosity Darcy column: p_1 spread over dt %.2e relative\n",
+          fmax(fabs(p1[1] - p1[0]), fabs(p1[2] - p1[0])) / fabs(p1[0]));
   for (int r = 0; r < 3; r++) {
     ck_assert_msg(gr_reldiff(p1[r], ex) < 1e-2, "dt %g: p_1 %g, Darcy %g", dts[r], p1[r], ex);
     ck_assert_msg(gr_reldiff(p1[r], p1[0]) < 1e-6, "dt %g: p_1 %g, at dt %g: %g", dts[r], p1[r], dts[0], p1[0]);
@@ -1003,8 +1006,9 @@ END_TEST
  * changes by r dt / n = 2e-4 per step at 1e-3 s, and backward Euler's
  * O(dt) error on the ~1 % convective share is ~2e-6; measured 1.5e-6 and
  * 3.5e-6).  Before the fix the whole
- * column shifted by ~ rho n_b w_b h / (2 n_b dt): p_N was -10 Pa at
- * 1e-3 s against -0.2 Pa (a uniform offset ~ 1/dt). */
+ * column shifted by ~ rho n_b w_b h / (2 n_b dt): p_N was -10.1, -99.6,
+ * -994 Pa at 1e-3, 1e-4, 1e-5 s against -0.198 Pa (a uniform offset
+ * ~ 1/dt); now -0.1975 Pa at all three. */
 START_TEST(open_top_porosity_change_dt) {
   int nz = 8;
   double H = 0.08, h = H / nz, rate = 0.1, B = 1e4, rho = 1000.0, dts[3] = {1e-3, 1e-4, 1e-5}, pn[3], pz[3];
