@@ -1,0 +1,135 @@
+/* Fast, reduced checks of the dry column collapse of Zhao thesis Ch. 5
+ * (the full-size runs are tests/validate/collapse_validate.c; the set-up
+ * is shared: tests/validate/collapse_common.h).
+ *
+ * A tiny collapse: a = 2, L0 = 5 D10, about 230 grains, [S] = 10,
+ * [eps] = 10x the thesis's SD1 value (inside its T3 range).  Its energy
+ * balance must close, its runout and height must lie in bands stated with
+ * their reasons, a second run from the same seed must agree bit for bit,
+ * and the still-air drag (Ch. 5.4.10, ERRATA 4) must give a falling
+ * grain the terminal velocity of Eq. 5.20-5.21. */
+#include "check_util.h"
+#include "tests/validate/collapse_common.h"
+
+static cc_params tiny(uint64_t seed) {
+  cc_params p;
+  memset(&p, 0, sizeof p);
+  p.a = 2.0, p.L0_d = 5.0, p.eta = 0.1, p.eps_mult = 10.0, p.seed = seed, p.detail = 1, p.T_max = 10.0;
+  return p;
+}
+
+START_TEST(test_tiny_collapse) {
+  cc_params p = tiny(7);
+  cc_result r;
+  ck_assert_int_eq(cc_run(&p, &r), 0);
+  ck_assert_uint_gt(r.n_grains, 150);
+  /* the aspect ratio measured after trimming: within 0.3 of the target
+   * (grains are 1-2 D10 tall, the column 10 D10) */
+  ck_assert_msg(fabs(r.a - 2.0) < 0.3, "a = %g", r.a);
+  /* dense column (frictionless deposition): thesis 0.37; a box 5 D10
+   * wide has a looser layer along its walls */
+  ck_assert_msg(r.porosity > 0.33 && r.porosity < 0.43, "porosity %g", r.porosity);
+  /* energy balance: the engine's potential + kinetic + elastic +
+   * dissipated energy is conserved to the integration error of the
+   * velocity Verlet scheme at lambda = 0.164 (measured 2e-4 E0); 1% E0
+   * would be a missing or double-counted term */
+  ck_assert_msg(r.closure < 1e-2, "energy balance closes to %g E0", r.closure);
+  /* Eq. 5.10: dissipation is positive and most of E0 at rest (the thesis's
+   * Fig. 5-21: 70-90%; a rigid-plastic slump of a = 2 keeps about 40% of E_p) */
+  ck_assert_msg(r.diss_final > 0.3 && r.diss_final < 0.95, "E_diss/E0 = %g", r.diss_final);
+  /* runout: Lube et al. (2005) gives 1.2 a = 2.4 .. 1.9 a^(2/3) = 3.0 in
+   * the transition band; with [S] = 10, far below the thesis's threshold
+   * of 40, the thesis's Fig. 5-14 has runouts up to about twice the large-
+   * [S] value: band 0.8 x 2.4 .. 2 x 3.0 */
+  ck_assert_msg(r.runout > 0.8 * cc_lube_runout_lo(r.a) && r.runout < 2.0 * cc_lube_runout_hi(r.a), "runout %g", r.runout);
+  /* deposit height: no taller than the column (plus a grain), no lower
+   * than half of Lube's a^(2/5) */
+  ck_assert_msg(r.height <= r.a + 0.4 && r.height > 0.5 * cc_lube_height(r.a), "H_f/L0 = %g", r.height);
+  /* the flow stops: duration between 1 and 8 [T] (thesis Fig. 5-12: 2.5-5) */
+  ck_assert_msg(r.T_stop > 1.0 && r.T_stop < 8.0, "T_stop %g", r.T_stop);
+  /* the kinetic energy peaks during the collapse, [T] between 0.5 and 2.5
+   * (thesis Fig. 5-20: about 1 at a = 3.3) */
+  ck_assert_msg(r.T_ek_peak > 0.5 && r.T_ek_peak < 2.5, "T_peak %g", r.T_ek_peak);
+  /* Eq. 5.19: the outermost 1% exists and came from inside the column */
+  ck_assert_uint_ge(r.n_out, 1);
+  ck_assert_msg(r.hbar_mean > 0.0 && r.hbar_mean < 1.05, "hbar %g", r.hbar_mean);
+  /* the flux through A (the gate) is positive: grains leave the column */
+  ck_assert_msg(r.flux_peak[0] > 0, "flux at A %g", r.flux_peak[0]);
+  ck_assert_msg(r.lost == 0, "%g grains left the box", r.lost);
+}
+END_TEST
+
+/* Same seed, same result to the bit (the set-up and the engine are
+ * deterministic). */
+START_TEST(test_tiny_collapse_reproducible) {
+  cc_params p = tiny(11);
+  p.detail = 0, p.T_max = 3.0;
+  cc_result r1, r2;
+  ck_assert_int_eq(cc_run(&p, &r1), 0);
+  ck_assert_int_eq(cc_run(&p, &r2), 0);
+  ck_assert(r1.runout == r2.runout);
+  ck_assert(r1.height == r2.height);
+  ck_assert(r1.n_grains == r2.n_grains);
+}
+END_TEST
+
+/* Still-air drag as the collapse uses it (cc_air_drag_update): one grain
+ * of D = 2 mm falling from rest under g = 9.81 m/s^2 reaches the terminal
+ * velocity of Eq. 5.20 with C_d of Eq. 5.21, solved here by bisection of
+ * (rho_s - rho_f) g V = C_d(Re) rho_f (pi d^2/4) v^2 / 2.  The drag
+ * coefficient is refreshed every 100 steps of 1e-5 s (1 ms, 1% of the
+ * relaxation time m/c of about 0.8 s at terminal speed), so the lag error
+ * is below 0.1%; tolerance 0.5%. */
+START_TEST(test_air_drag_terminal_velocity) {
+  granula_ctx *ctx = gr_ctx();
+  granula_particles *ps;
+  GR_OK(ctx, granula_particles_create(ctx, &ps));
+  int mat;
+  GR_OK(ctx, granula_particles_add_material(ps, &mat));
+  GR_OK(ctx, granula_particles_set_material(ps, mat, GRANULA_MAT_DENSITY, CC_RHO));
+  /* no contacts here: a soft spring only lifts the critical step above dt */
+  GR_OK(ctx, granula_particles_set_material(ps, mat, GRANULA_MAT_KN, 1.0));
+  GR_OK(ctx, granula_particles_set_material(ps, mat, GRANULA_MAT_KS, 0.9));
+  const double g = 9.81, gv[3] = {0, 0, -g}, x0[3] = {0, 0, 0}, r = 1e-3;
+  GR_OK(ctx, granula_particles_set_gravity(ps, gv));
+  GR_OK(ctx, granula_particles_set_timestep(ps, 1e-5));
+  GR_OK(ctx, granula_particles_set_skin(ps, 2e-3)); /* the grain falls ~10 m/s: 0.1 mm per step */
+  GR_OK(ctx, granula_particles_add(ps, 1, x0, NULL, &r, &mat, NULL));
+  cc_state s = {0};
+  ck_assert_int_eq(cc_state_get(ps, &s), 0);
+  ck_assert_int_eq(cc_air_drag_update(ps, &s, g, 1), 0);
+  for (int k = 0; k < 6000; k++) { /* 6 s, about 7 relaxation times */
+    GR_OK(ctx, granula_particles_step(ps, 100));
+    ck_assert_int_eq(cc_state_get(ps, &s), 0);
+    ck_assert_int_eq(cc_air_drag_update(ps, &s, g, 0), 0);
+  }
+  double v = -s.v[2];
+  const double rho_f = 1.204, mu = 1.81e-5, d = 2 * r, V = CC_PI / 6 * d * d * d;
+  double lo = 0, hi = 100;
+  for (int it = 0; it < 200; it++) {
+    double mid = 0.5 * (lo + hi), re = rho_f * d * mid / mu;
+    double f = (CC_RHO - rho_f) * g * V - 0.5 * cc_cd_brown_lawler(re) * rho_f * CC_PI * d * d / 4 * mid * mid;
+    if (f > 0) lo = mid;
+    else hi = mid;
+  }
+  double vt = 0.5 * (lo + hi);
+  ck_assert_msg(gr_reldiff(v, vt) < 5e-3, "terminal velocity %g m/s, analytic %g m/s", v, vt);
+  /* and far from free fall: the drag matters for a single grain */
+  ck_assert(vt < 0.5 * g * 6.0);
+  cc_state_free(&s);
+  GR_OK(ctx, granula_particles_destroy(ps));
+  granula_ctx_destroy(ctx);
+}
+END_TEST
+
+Suite *granula_suite_collapse(void);
+Suite *granula_suite_collapse(void) {
+  Suite *s = suite_create("collapse");
+  TCase *t = tcase_create("collapse");
+  tcase_set_timeout(t, 300); /* about 5 s CPU each; the machine is shared */
+  tcase_add_test(t, test_tiny_collapse);
+  tcase_add_test(t, test_tiny_collapse_reproducible);
+  tcase_add_test(t, test_air_drag_terminal_velocity);
+  suite_add_tcase(s, t);
+  return s;
+}
