@@ -82,6 +82,7 @@ typedef struct {
   double flux_peak[CC_NSEC], flux_T[CC_NSEC], sec_x[CC_NSEC]; /* peak P (Eq. 5.14), its [T], x/L0 */
   double hbar_mean, hbar_sd, hbar_top_frac; /* Eq. 5.19: mean, sd, fraction with hbar > 0.8 */
   size_t n_out;
+  double ext_work;        /* work of the external forces (air drag + buoyancy) over the flow / E0 (<= 0) */
   double lost;
   double wall, cpu, cpu_prep; /* wall and CPU (this thread) seconds, CPU of the preparation */
 } cc_result;
@@ -550,6 +551,11 @@ static inline int cc_run(const cc_params *P, cc_result *res) {
     res->diss_final = (E0 - en[GRANULA_ENERGY_EP] - en[GRANULA_ENERGY_EK_TRANS] - en[GRANULA_ENERGY_EK_ROT]) / E0;
   }
   CC_TRY(granula_particles_measure(ps, GRANULA_M_LOST, &res->lost));
+  {
+    double wx;
+    CC_TRY(granula_particles_measure(ps, GRANULA_M_EXTERNAL_WORK, &wx));
+    res->ext_work = (wx - wx0) / E0;
+  }
   res->L_f = front_hist[nhist - 1];
   res->runout = (res->L_f - L0) / L0;
   /* duration: the first sample at which the front has covered 95% of

@@ -5,8 +5,8 @@
  * energies (Eqs. 5.8-5.11, Figs. 5-20, 5-22); kinetic-energy fluxes at
  * sections A-E (Eqs. 5.13-5.16, Figs. 5-27, 5-29); origin of the outermost
  * 1% (Eq. 5.19, Fig. 5-35); eta = 0 (Table 5-3 T2); model size ratio [S]
- * (Fig. 5-14); characteristic strain [eps] (Fig. 5-15); still-air drag
- * (Ch. 5.4.10, Eq. 5.20, ERRATA 4).  The set-up is in collapse_common.h.
+ * (Fig. 5-14); characteristic strain [eps] (Fig. 5-15).  Still-air drag
+ * (Ch. 5.4.10) is collapse_drag.c.  The set-up is in collapse_common.h.
  *
  * Runs go on $GRANULA_VALIDATE_JOBS host threads (default 2), one context
  * each; results do not depend on that number. */
@@ -22,12 +22,11 @@ static const double L0_LIST[NA] = {30.0, 20.0, 15.0, 12.0, 9.0, 6.5};
 #define NSEED 2
 #define EPS_MULT 10.0 /* [eps] = 10 x SD1, inside the thesis's T3 range */
 
-#define NDRAG 2
-enum { J_SERIES = 0, J_ETA0 = NA * NSEED, J_S = J_ETA0 + 2, J_DRAG = J_S + 3, J_EPS = J_DRAG + NDRAG, NJOB = J_EPS + 1 };
+enum { J_SERIES = 0, J_ETA0 = NA * NSEED, J_S = J_ETA0 + 2, J_EPS = J_S + 3, NJOB = J_EPS + 1 };
 
 static const char *EXP_A = "Column collapse: runout and height vs a (Ch. 5.3.2)";
 static const char *EXP_M = "Column collapse: mechanics at a = 3.3 (Ch. 5.4)";
-static const char *EXP_E = "Column collapse: eta, [S], [eps], air drag (Ch. 5.3.3-5.3.4, 5.4.10)";
+static const char *EXP_E = "Column collapse: eta, [S], [eps] (Ch. 5.3.3-5.3.4)";
 
 static char *fmt(char *b, size_t n, const char *f, double v) {
   snprintf(b, n, f, v);
@@ -55,9 +54,11 @@ int main(void) {
   vr_csv_path(energy, sizeof energy, "collapse_energy");
   vr_csv_path(flux, sizeof flux, "collapse_flux");
   vr_csv_path(fluxprof, sizeof fluxprof, "collapse_fluxprof");
-  /* GRANULA_COLLAPSE_QUICK=1: every column 0.4x as wide (a smoke test of this program, not a validation) */
-  const char *quick = getenv("GRANULA_COLLAPSE_QUICK");
-  double shrink = quick && *quick == '1' ? 0.4 : 1.0;
+  /* GRANULA_COLLAPSE_SCALE=f (0.3..1): every column f times as wide, cost about f^3 (a smoke test, or a run on a
+   * crowded machine; the report says which scale was run) */
+  const char *sc = getenv("GRANULA_COLLAPSE_SCALE");
+  double shrink = sc && *sc ? atof(sc) : 1.0;
+  if (!(shrink >= 0.3 && shrink <= 1.0)) shrink = 1.0;
   for (int ia = 0; ia < NA; ia++)
     for (int s = 0; s < NSEED; s++) {
       cc_params *p = &P[J_SERIES + ia * NSEED + s];
@@ -82,12 +83,6 @@ int main(void) {
     cc_params *p = &P[J_S + k];
     *p = P[J_SERIES + 2 * NSEED];
     p->L0_d = fmax(4.0, shrink * S_L0[k]), p->detail = 0, p->csv_front = p->csv_deposit = NULL;
-  }
-  static const int DRAG_A[NDRAG] = {3, 5}; /* a = 3.3, 10 */
-  for (int k = 0; k < NDRAG; k++) {
-    cc_params *p = &P[J_DRAG + k];
-    *p = P[J_SERIES + DRAG_A[k] * NSEED];
-    p->air_drag = 1, p->detail = 0, p->csv_front = p->csv_deposit = p->csv_energy = p->csv_flux = p->csv_fluxprof = NULL;
   }
   P[J_EPS] = P[J_S + 1]; /* a = 2, [S] = 20 at the thesis's own [eps] */
   P[J_EPS].eps_mult = 1.0;
@@ -120,7 +115,10 @@ int main(void) {
       return vr_close(&R);
     }
   }
-  char b1[96], b2[96], b3[96], b4[96], note[512];
+  char b1[128], b2[96], b3[96], b4[96], note[512], scale_note[160] = "";
+  if (shrink != 1.0)
+    snprintf(scale_note, sizeof scale_note,
+             " (GRANULA_COLLAPSE_SCALE = %.2f: every column %.2fx the widths listed, [S] scaled alike)", shrink, shrink);
   const cc_result *base = &Res[J_SERIES + 3 * NSEED];
   vr_text(&R, EXP_A,
           "Reduced set-up (tests/validate/collapse_common.h): the thesis's PSD reconstruction (1.8-3.6 mm by mass, "
@@ -136,10 +134,10 @@ int main(void) {
           "(ERRATA 8). %d seeds per aspect ratio (min-max shown). The thesis's Fig. 5-10 values are not in its text: "
           "it states that T1 (eta = 0.1) matches Lube et al. (2005) well, so the thesis column shows Lube's value "
           "marked approx. Pass bands: runout within 30%% and height within 25%% of Lube (the scatter of Lube's own "
-          "data about its fit is 15-20%%). Total %d runs: %.0f s wall on %d host threads, %.0f CPU s.",
-          1e3 * base->W, L0_LIST[NA - 1], L0_LIST[0], Res[J_SERIES].n_grains, Res[J_SERIES + (NA - 1) * NSEED].n_grains,
+          "data about its fit is 15-20%%). Total %d runs: %.0f s wall on %d host threads, %.0f CPU s%s.",
+          1e3 * base->W, Res[J_SERIES + (NA - 1) * NSEED].L0 / CC_D10, Res[J_SERIES].L0 / CC_D10, Res[J_SERIES].n_grains, Res[J_SERIES + (NA - 1) * NSEED].n_grains,
           Res[J_SERIES].S, Res[J_SERIES + (NA - 1) * NSEED].S, base->porosity, EPS_MULT, EPS_MULT, base->eps, NSEED,
-          NJOB, wall_all, jobs, cpu_all);
+          NJOB, wall_all, jobs, cpu_all, scale_note);
   char csvp[512];
   FILE *fr = fopen(vr_csv_path(csvp, sizeof csvp, "collapse_runout"), "w");
   if (fr) fprintf(fr, "a,runout,runout_lo,runout_hi,height,height_lo,height_hi,lube_runout,lube_height,S,grains\n");
@@ -163,7 +161,7 @@ int main(void) {
     if (llo != lhi) snprintf(b2, sizeof b2, "%.2f-%.2f (band)", llo, lhi);
     else snprintf(b2, sizeof b2, "%.2f", lr);
     snprintf(b1, sizeof b1, "approx. %s", b2);
-    snprintf(note, sizeof note, "[S] = %.0f, %zu grains, L0 = %.0f D10; %s", q[0].S, q[0].n_grains, L0_LIST[ia],
+    snprintf(note, sizeof note, "[S] = %.0f, %zu grains, L0 = %.0f D10; %s", q[0].S, q[0].n_grains, q[0].L0 / CC_D10,
              am <= 1.8 ? "Lube 1.2 a" : am > 2.8 ? "Lube 1.9 a^(2/3)" : "transition band 1.8 < a < 2.8 (ERRATA 11)");
     vr_row(&R, EXP_A, qn, rs, b1, b2, fmt(b3, sizeof b3, "%+.0f%%", 100 * err), wall,
            fabs(err) <= 0.30 ? VR_PASS : VR_FAIL, note);
@@ -319,11 +317,7 @@ int main(void) {
     vr_text(&R, EXP_E,
             "eta = 0 (free rolling, the thesis's T2) at a = 3.3 with the same two seeds as the series; [S] at a = 2 with "
             "L0 = 5, 10, 15 (series) and 22.5 D10; [eps] at a = 2, [S] = 20 at the thesis's own SD1 value "
-            "(K_n = 3e7 N/m x L0/0.05 m, dt 3.2x smaller) against 10x that; still-air drag and buoyancy (Eq. 5.20 with "
-            "mu = 1.81e-5 Pa s, ERRATA 4; C_d of Eq. 5.21, Brown and Lawler 2003), set per grain through the engine's "
-            "exactly integrated linear drag toward u = 0 with c = C_d rho_f pi d^2 |v|/8 refreshed every 0.05 [T], at "
-            "a = 3.3 and 10 against the same seed without drag. A change smaller than the spread between seeds is "
-            "'no effect'.");
+            "(K_n = 3e7 N/m x L0/0.05 m, dt 3.2x smaller) against 10x that. A change smaller than the spread between seeds is 'no effect'.");
     double m1, lo1, hi1, m0, lo0, hi0;
     mean_range(&Res[J_SERIES + 3 * NSEED], NSEED, 1, 0, &m1, &lo1, &hi1);
     mean_range(&Res[J_ETA0], 2, 1, 0, &m0, &lo0, &hi0);
@@ -360,21 +354,6 @@ int main(void) {
     vr_row(&R, EXP_E, "H_f/L0 at SD1's [eps] vs 10x", b1, "no influence", "—",
            fmt(b3, sizeof b3, "%+.0f%%", 100 * (e1->height - e10->height) / e10->height), 0,
            fabs(e1->height - e10->height) / e10->height <= 0.15 ? VR_PASS : VR_FAIL, "band 15%");
-    for (int k = 0; k < NDRAG; k++) {
-      const cc_result *d = &Res[J_DRAG + k], *nd = &Res[J_SERIES + DRAG_A[k] * NSEED];
-      const cc_result *nd2 = nd + 1;
-      double sp = fabs(nd->runout - nd2->runout);
-      double dd = d->runout - nd->runout;
-      char qn[96];
-      snprintf(qn, sizeof qn, "runout with air drag, a = %.1f", A_LIST[DRAG_A[k]]);
-      snprintf(b1, sizeof b1, "%.2f vs %.2f without", d->runout, nd->runout);
-      snprintf(note, sizeof note, "same seed; seed-to-seed spread without drag %.2f; %s", sp,
-               A_LIST[DRAG_A[k]] < 7 ? "pass if |change| <= 5% or within the seed spread" : "thesis: slight effect above a = 7");
-      int ok = fabs(dd) <= fmax(0.05 * nd->runout, sp);
-      vr_row(&R, EXP_E, qn, b1, A_LIST[DRAG_A[k]] < 7 ? "identical (a < 7)" : "slightly shorter", "—",
-             fmt(b3, sizeof b3, "%+.1f%%", 100 * dd / nd->runout), d->wall, A_LIST[DRAG_A[k]] < 7 ? (ok ? VR_PASS : VR_FAIL) : VR_INFO,
-             note);
-    }
   }
   (void)b4;
   return vr_close(&R);
