@@ -200,6 +200,32 @@ static inline int cc_air_drag_update(granula_particles *ps, const cc_state *s, d
   return st;
 }
 
+static int cc_cmp_desc(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return (x < y) - (x > y);
+}
+
+/* The 99%/1% front (Zhao thesis Ch. 5.1) of the free grains of s, counting
+ * the mass M0 - M(s) of grains that left the box (through its far end) as
+ * ahead of it, so that a grain rolling out does not pull the front back
+ * (granula_measure_front sees only the grains still present).  xm: room
+ * for 2 n doubles. */
+static inline double cc_front(const cc_state *s, double M0, double *xm) {
+  int64_t k = 0;
+  double M = 0;
+  for (int64_t i = 0; i < s->n; i++)
+    if (s->fixed[i] == 0) xm[2 * k] = s->x[3 * i], xm[2 * k + 1] = s->m[i], M += s->m[i], k++;
+  if (k == 0) return 0;
+  qsort(xm, (size_t)k, 2 * sizeof *xm, cc_cmp_desc);
+  double acc = M0 > M ? M0 - M : 0;
+  if (M0 < M) M0 = M;
+  for (int64_t i = 0; i < k; i++) {
+    acc += xm[2 * i + 1];
+    if (acc >= 0.01 * M0) return xm[2 * i];
+  }
+  return xm[2 * (k - 1)];
+}
+
 /* One collapse.  Returns res->status (0 on success). */
 static inline int cc_run(const cc_params *P, cc_result *res) {
   double t_start = cc_now(), c_start = cc_cpu();
@@ -219,7 +245,7 @@ static inline int cc_run(const cc_params *P, cc_result *res) {
   const double kn = 3.0e7 * (L0 / 0.05) / eps_mult, ks = 0.9 * kn;
   const double m10 = CC_RHO * CC_PI / 6 * pow(CC_D10, 3), dt = 0.164 * sqrt(m10 / kn);
   const double lube_max = 1.9 * pow(P->a, 2.0 / 3.0) > 1.2 * P->a ? 1.9 * pow(P->a, 2.0 / 3.0) : 1.2 * P->a;
-  const double xmax = L0 * (2.0 + 2.0 * lube_max) + 10 * CC_D10;
+  const double xmax = L0 * (2.0 + 2.5 * lube_max) + 10 * CC_D10;
   res->W = W, res->kn = kn, res->dt = dt, res->L0 = L0;
 
   CC_TRY(granula_particles_create(ctx, &ps));
@@ -386,8 +412,10 @@ static inline int cc_run(const cc_params *P, cc_result *res) {
     CC_TRY(cc_state_get(ps, &S));
     if (P->air_drag) CC_TRY(cc_air_drag_update(ps, &S, g, 0));
     /* front (Ch. 5.1), grains lost from the box count as ahead of it */
-    double xf;
-    CC_TRY(granula_measure_front(ps, 0, 0.01, &xf));
+    double *xm = malloc(2 * (size_t)(S.n > 0 ? S.n : 1) * sizeof *xm);
+    if (!xm) CC_TRY(GRANULA_E_NOMEM);
+    double xf = cc_front(&S, M, xm);
+    free(xm);
     if (nhist == caphist) {
       caphist = caphist ? 2 * caphist : 256;
       front_hist = realloc(front_hist, caphist * sizeof *front_hist);
@@ -587,31 +615,42 @@ static inline int cc_run(const cc_params *P, cc_result *res) {
       }
     }
   }
-  /* Eq. 5.19: initial heights of the grains in the outermost 1% */
+  /* Eq. 5.19: initial heights of the grains in the outermost 1%: those
+   * strictly ahead of the front, and those that left the box through its
+   * far end (granula_front_origin does the same without the lost ones) */
   {
-    size_t nfree = 0;
-    double *pf = malloc(3 * (size_t)S.n * sizeof *pf), *mf = malloc((size_t)S.n * sizeof *mf);
-    double *hf = malloc((size_t)S.n * sizeof *hf), *hb = malloc((size_t)S.n * sizeof *hb);
-    int st = pf && mf && hf && hb ? 0 : GRANULA_E_NOMEM;
-    for (int64_t i = 0; !st && i < S.n; i++) {
-      if (S.fixed[i] != 0) continue;
-      memcpy(pf + 3 * nfree, S.x + 3 * i, 3 * sizeof *pf);
-      mf[nfree] = S.m[i];
-      hf[nfree] = cc_lookup(S0.ids, h0, S0.n, S.ids[i], z_base);
-      nfree++;
+    double *hb = malloc((size_t)(S0.n > 0 ? S0.n : 1) * sizeof *hb);
+    char *present = calloc((size_t)(S0.n > 0 ? S0.n : 1), 1);
+    if (!hb || !present) {
+      free(hb), free(present);
+      CC_TRY(GRANULA_E_NOMEM);
     }
     size_t cnt = 0;
-    if (!st) st = granula_front_origin(ctx, nfree, pf, mf, hf, 0, 0.01, z_base, H0, hb, &cnt);
-    if (!st && cnt) {
-      double s = 0, s2 = 0, top = 0;
-      for (size_t i = 0; i < cnt; i++) s += hb[i], s2 += hb[i] * hb[i], top += hb[i] > 0.8;
-      res->hbar_mean = s / cnt;
+    for (int64_t i = 0; i < S.n; i++) {
+      if (S.fixed[i] != 0) continue;
+      int64_t lo = 0, hi = S0.n - 1;
+      while (lo <= hi) {
+        int64_t mid = (lo + hi) / 2;
+        if (S0.ids[mid] == S.ids[i]) {
+          present[mid] = 1;
+          if (S.x[3 * i] > res->L_f) hb[cnt++] = (h0[mid] - z_base) / H0;
+          break;
+        }
+        if (S0.ids[mid] < S.ids[i]) lo = mid + 1;
+        else hi = mid - 1;
+      }
+    }
+    for (int64_t j = 0; j < S0.n; j++)
+      if (!present[j] && S0.fixed[j] == 0) hb[cnt++] = (h0[j] - z_base) / H0;
+    if (cnt) {
+      double sm = 0, s2 = 0, top = 0;
+      for (size_t i = 0; i < cnt; i++) sm += hb[i], s2 += hb[i] * hb[i], top += hb[i] > 0.8;
+      res->hbar_mean = sm / cnt;
       res->hbar_sd = sqrt(fmax(0, s2 / cnt - res->hbar_mean * res->hbar_mean));
       res->hbar_top_frac = top / cnt;
       res->n_out = cnt;
     }
-    free(pf), free(mf), free(hf), free(hb);
-    CC_TRY(st);
+    free(hb), free(present);
   }
 done:
   if (fe) fclose(fe);
