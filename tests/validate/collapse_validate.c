@@ -339,8 +339,10 @@ int main(void) {
     }
     if (fs) fclose(fs);
     snprintf(b1, sizeof b1, "%.2f -> %.2f -> %.2f -> %.2f", sr[0]->runout, sr[1]->runout, sr[2]->runout, sr[3]->runout);
-    vr_row(&R, EXP_E, "runout as [S] grows (10, 20, 30, 45)", b1, "falls, constant above 40 (Fig. 5-14)", "—", "—", 0,
-           sr[0]->runout > sr[2]->runout ? VR_PASS : VR_FAIL, "pass if [S] = 10 runs out further than [S] = 30");
+    char qs[96];
+    snprintf(qs, sizeof qs, "runout as [S] grows (%.0f, %.0f, %.0f, %.0f)", sr[0]->S, sr[1]->S, sr[2]->S, sr[3]->S);
+    vr_row(&R, EXP_E, qs, b1, "falls, constant above 40 (Fig. 5-14)", "—", "—", 0,
+           sr[0]->runout > sr[2]->runout ? VR_PASS : VR_FAIL, "pass if the smallest [S] runs out further than the series' [S] (third)");
     const cc_result *e1 = &Res[J_EPS], *e10 = &Res[J_S + 1];
     snprintf(b1, sizeof b1, "%.2f ([eps] %.1e) vs %.2f ([eps] %.1e)", e1->runout, e1->eps, e10->runout, e10->eps);
     double spread = fabs(Res[J_SERIES + 2 * NSEED].runout - Res[J_SERIES + 2 * NSEED + 1].runout) /
