@@ -725,16 +725,21 @@ GRANULA_API int granula_triaxial_destroy(granula_triaxial *tx);
  * velocity v = G (sigma - sigma_target), with the gain of Itasca PFC's
  * servo, G = alpha A / (kn N_c interval dt), N_c the wall's contact count
  * (at least 1), A its area, 0 < alpha <= 1 the fraction of the stress error
- * removed per update (default 0.5), plus an integral term (0.1 G times the
- * error, accumulated per update; it removes the lag of a purely
- * proportional servo behind a sample that keeps dilating), and |v| capped
+ * removed per update (default 0.5), plus, in shear only, an integral term
+ * (0.1 G times the error, accumulated per update; it removes the lag of a
+ * purely proportional servo behind a sample that keeps dilating), and |v| capped
  * at vmax (m/s; 0 = 1% of the smallest diameter per update).  Defaults:
- * interval 2, alpha 0.5, vmax 0. */
+ * interval 2, alpha 0.5, vmax 0.  N_c is recounted every 25 updates, or
+ * at once when a servo wall has no contact or its stress has moved by a
+ * quarter of its target since the last count (counting copies out every
+ * contact of the sample and cost more than the steps themselves). */
 GRANULA_API int granula_triaxial_set_servo(granula_triaxial *tx, double alpha, int64_t interval, double vmax);
 /* Isotropic compression: servo all six walls toward the pressure p0 (Pa,
  * > 0), in chunks of `interval` steps, until every wall stress is within
- * rel_tol of p0 and the free particles' kinetic energy is below
- * ke_threshold (J), or max_steps steps have been taken.  *reached (may be
+ * rel_tol of p0 and the free particles' translational kinetic energy is
+ * below ke_threshold (J), or max_steps steps have been taken (rotation is
+ * left out, as in granula_scene_deposit: spin about a contact normal meets
+ * no resistance).  *reached (may be
  * NULL) is 1 if converged.  The walls are stopped on return. */
 GRANULA_API int granula_triaxial_compress(granula_triaxial *tx, double p0, double rel_tol, double ke_threshold,
                                           int64_t max_steps, int *reached);

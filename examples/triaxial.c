@@ -6,11 +6,11 @@
  * sqrt(rho / p0) is what must stay small).  Dense samples are made as in
  * the thesis: compression with zero friction and rolling resistance, then
  * the real values and compression again.
- * Usage: triaxial [loose|dense] [p0_kPa] [N] [eps_max] [csv]
- *   defaults: dense 100 1500 0.25 triaxial.csv
+ * Usage: triaxial [loose|dense] [p0_kPa] [N] [eps_max] [csv] [theta_deg] [eta] [I]
+ *   defaults: dense 100 1500 0.25 triaxial.csv 30 0.1 2e-3
  * Prints phi_peak and phi_cv (sin phi = (s1 - s3) / (s1 + s3)); the thesis
  * reports 41.4 and 32.6 deg for theta = 30 deg, beta = 1, eta = 0.1
- * (Table 4-2). */
+ * (Table 4-2; Tables 4-2 and 4-3 for other theta and eta). */
 #define _POSIX_C_SOURCE 200809L
 #include <granula.h>
 
@@ -33,13 +33,42 @@
 
 static const double DEG = 180.0 / 3.14159265358979323846;
 
+/* Fraction of the m^3 cell-centre points of the box [lo, hi] that lie in
+ * no grain (brute force over the grains: fine for a few thousand). */
+static double interior_porosity(granula_particles *ps, const double lo[3], const double hi[3], int m) {
+  int64_t n;
+  granula_particles_count(ps, &n);
+  double *x = malloc(3 * (size_t)n * sizeof *x), *r = malloc((size_t)n * sizeof *r);
+  if (!x || !r) return free(x), free(r), NAN;
+  granula_particles_get(ps, GRANULA_P_POSITION, 0, n, x);
+  granula_particles_get(ps, GRANULA_P_RADIUS, 0, n, r);
+  long solid = 0;
+  for (int iz = 0; iz < m; iz++)
+    for (int iy = 0; iy < m; iy++)
+      for (int ix = 0; ix < m; ix++) {
+        double q[3] = {lo[0] + (ix + 0.5) * (hi[0] - lo[0]) / m, lo[1] + (iy + 0.5) * (hi[1] - lo[1]) / m,
+                       lo[2] + (iz + 0.5) * (hi[2] - lo[2]) / m};
+        for (int64_t i = 0; i < n; i++) {
+          double dx = q[0] - x[3 * i], dy = q[1] - x[3 * i + 1], dz = q[2] - x[3 * i + 2];
+          if (dx * dx + dy * dy + dz * dz < r[i] * r[i]) {
+            solid++;
+            break;
+          }
+        }
+      }
+  free(x), free(r);
+  return 1.0 - (double)solid / ((double)m * m * m);
+}
+
 int main(int argc, char **argv) {
   int dense = argc > 1 ? strcmp(argv[1], "loose") != 0 : 1;
   double p0 = (argc > 2 ? atof(argv[2]) : 100.0) * 1e3;
   size_t N = argc > 3 ? (size_t)atol(argv[3]) : 1500;
   double eps_max = argc > 4 ? atof(argv[4]) : 0.25;
   const char *csvname = argc > 5 ? argv[5] : "triaxial.csv";
-  const double rho = 2.65e12, kn = 3e7, ks = 2.7e7, mu = tan(30 / DEG), beta = 1.0, eta = 0.1;
+  const double theta = argc > 6 ? atof(argv[6]) : 30.0, eta = argc > 7 ? atof(argv[7]) : 0.1;
+  const double inertial = argc > 8 ? atof(argv[8]) : 2e-3;
+  const double rho = 2.65e12, kn = 3e7, ks = 2.7e7, mu = tan(theta / DEG), beta = 1.0;
   struct timespec t0;
   clock_gettime(CLOCK_MONOTONIC, &t0);
 
@@ -98,19 +127,21 @@ int main(int argc, char **argv) {
   }
   double s[GRANULA_TX_STATE];
   CHECK(granula_triaxial_state(tx, s));
-  /* porosity of the interior, one largest diameter away from the walls
-   * (the layer next to a flat wall is looser than the bulk) */
-  double ilo[3], ihi[3], nint;
-  for (int k = 0; k < 3; k++) ilo[k] = s[GRANULA_TX_LO + k] + 3.6e-3, ihi[k] = s[GRANULA_TX_HI + k] - 3.6e-3;
-  CHECK(granula_measure_porosity(ps, ilo, ihi, &nint, NULL));
-  printf("%s sample, %zu particles, p0 = %g kPa: porosity after compression %.3f (interior %.3f; thesis: %s)%s\n",
-         dense ? "dense" : "loose", placed, p0 / 1e3, s[GRANULA_TX_POROSITY], nint, dense ? "0.37" : "0.45",
+  /* porosity of the interior, one d50 away from the walls (the layer next
+   * to a flat wall is looser than the bulk), by counting which of 40^3
+   * grid points fall inside a grain */
+  double ilo[3], ihi[3];
+  for (int k = 0; k < 3; k++) ilo[k] = s[GRANULA_TX_LO + k] + 2.4e-3, ihi[k] = s[GRANULA_TX_HI + k] - 2.4e-3;
+  double nint = interior_porosity(ps, ilo, ihi, 40);
+  printf("%s sample, %zu particles, theta = %g, eta = %g, p0 = %g kPa: porosity after compression %.3f (interior %.3f; thesis: %s)%s\n",
+         dense ? "dense" : "loose", placed, theta, eta, p0 / 1e3, s[GRANULA_TX_POROSITY], nint, dense ? "0.37" : "0.45",
          ok ? "" : " (compression not converged)");
 
   CHECK(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_NORMAL, 0.0));
   CHECK(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_TANGENTIAL, 0.0));
-  /* shear at inertial number 2e-3 */
-  double dmean = 2.5e-3, rate = 2e-3 / (dmean * sqrt(rho / p0));
+  /* shear at inertial number I = rate d50 sqrt(rho / p0) (2e-3: the
+   * thesis's 1e-4 /s gives 1.2e-3 at 100 kPa) */
+  double d50 = 2.4e-3, rate = inertial / (d50 * sqrt(rho / p0));
   CHECK(granula_triaxial_start_shear(tx, rate, p0));
   FILE *csv = fopen(csvname, "w");
   if (!csv) return 1;

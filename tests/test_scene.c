@@ -2,6 +2,7 @@
  * principal values, porosity, flow front, profile, energies, fluxes; and,
  * with the DEM engine, floor, deposition and the servo triaxial cell. */
 #include "check_util.h"
+#include "validate/scene_common.h"
 
 #include <stdio.h>
 #include <string.h>
@@ -889,6 +890,42 @@ START_TEST(triaxial_servo_short) {
 }
 END_TEST
 
+/* The thesis's dense and loose preparations (Ch. 4.3.1.1) and the start
+ * of the drained shear, at 300 grains and 4% axial strain (the
+ * validation program runs 1000 grains to 25%; tests/validate/
+ * triaxial_validate.c).  Checked, with margins larger than the scatter of
+ * such a small sample:
+ *  - the dense protocol (frictionless compression, then the real
+ *    friction) packs the interior (one d50 inside the walls, point
+ *    counting) below porosity 0.39 -- random close packing of this PSD is
+ *    about 0.36, the thesis's dense sample 0.37 -- and at least 0.03 below
+ *    the loose protocol;
+ *  - the dense sample is stronger: its peak friction angle over the first
+ *    4% exceeds the loose sample's by at least 2 deg (thesis Fig. 4-4:
+ *    dense peaks early, loose rises slowly);
+ *  - the dense sample dilates (eps_v < -0.3% at 4% strain, compression
+ *    positive) and the loose one much less (its eps_v at least 0.5%
+ *    above the dense one's: it contracts first, thesis Fig. 4-4). */
+START_TEST(triaxial_dense_vs_loose) {
+  sc_tx_params p = sc_tx_defaults();
+  p.n = 300, p.eps_max = 0.04, p.inertial = 5e-3, p.seed = 3;
+  sc_tx_result d, l;
+  ck_assert_int_eq(sc_triaxial(&p, &d), 0);
+  p.dense = 0;
+  ck_assert_int_eq(sc_triaxial(&p, &l), 0);
+  fprintf(stderr,
+          "triaxial 300 grains: dense interior porosity %.3f (cell %.3f), phi_peak %.1f, eps_v %.4f; loose %.3f (%.3f), "
+          "%.1f, %.4f; %.0f + %.0f s\n",
+          d.n_interior, d.n_prep, d.phi_peak, d.eps_v_final, l.n_interior, l.n_prep, l.phi_peak, l.eps_v_final, d.wall,
+          l.wall);
+  ck_assert_msg(d.n_interior < 0.39, "dense interior porosity %g", d.n_interior);
+  ck_assert_msg(l.n_interior > d.n_interior + 0.03, "loose %g vs dense %g", l.n_interior, d.n_interior);
+  ck_assert_msg(d.phi_peak > l.phi_peak + 2, "phi_peak dense %g loose %g", d.phi_peak, l.phi_peak);
+  ck_assert_msg(d.eps_v_final < -0.003, "dense eps_v %g", d.eps_v_final);
+  ck_assert_msg(l.eps_v_final > d.eps_v_final + 0.005, "loose eps_v %g dense %g", l.eps_v_final, d.eps_v_final);
+}
+END_TEST
+
 /* Every handle-reading helper under an allocator failing after k
  * allocations: GRANULA_E_NOMEM or success, nothing leaked, the particle
  * system still usable. */
@@ -978,6 +1015,7 @@ Suite *granula_suite_scene(void) {
   tcase_add_test(e, coordination_lattice);
   tcase_add_test(e, section_tracker_free_flight);
   tcase_add_test(e, triaxial_servo_short);
+  tcase_add_test(e, triaxial_dense_vs_loose);
   tcase_add_test(e, measure_fault_injection);
   suite_add_tcase(s, e);
   return s;

@@ -8,7 +8,9 @@
  * stiffness kn behind the wall.  A proportional servo following a wall
  * that must keep moving (a dilating sample under shear) lags by v / G,
  * which for the thesis's stiff contacts is several times p0; an integral
- * term (gain 0.1 G per update) removes that lag. */
+ * term (gain 0.1 G per update) removes that lag.  The integral term is
+ * used in shear only: in isotropic compression the target is static and
+ * the integral term kept the sample ringing. */
 #include "scene_internal.h"
 
 #include <string.h>
@@ -24,6 +26,8 @@ struct granula_triaxial {
   int servo[6];     /* 1 if servo-controlled */
   double sig[6];    /* wall stresses of the last step, compression positive */
   double kn, alpha, vmax;
+  double ki;        /* integral gain per update, in units of G */
+  double eprev[6];  /* stress error of the previous update */
   int64_t interval;
   double dt_u;      /* simulated time of one servo interval (measured) */
   double rate;      /* axial strain rate in shear */
@@ -33,7 +37,27 @@ struct granula_triaxial {
   double dmin;
   int64_t *cids;
   int64_t ccap;
+  int nwc[6];       /* contacts of each wall at the last count */
+  double sigc[6];   /* wall stresses at the last count */
+  int64_t updates;  /* servo updates since the last count */
 };
+
+/* The wall contact counts N_c of the gain are refreshed every
+ * COUNT_EVERY servo updates: counting copies out and sorts every contact
+ * of the sample (granula_particles_get_contacts), which cost more than
+ * the two steps of an update.  N_c only scales the gain (the stiffness of
+ * the bed behind the wall) and changes by a few percent over 50 steps of
+ * a quasi-static test.  They are counted at once when a servo wall has
+ * no contact or its stress has moved by more than a quarter of its target
+ * since the last count (a compressing sample gains contacts fast, and a
+ * gain computed from too few contacts would overshoot). */
+#ifndef KI_COMPRESS
+#define KI_COMPRESS 0.01
+#endif
+#ifndef RESET_ON_CROSS
+#define RESET_ON_CROSS 1
+#endif
+#define COUNT_EVERY 25
 
 static const double PI = 3.14159265358979323846;
 
@@ -137,10 +161,9 @@ static int apply_velocities(granula_triaxial *t) {
   return GRANULA_OK;
 }
 
-/* read wall stresses and contact counts; set servo velocities */
-static int servo_update(granula_triaxial *t) {
+/* count the contacts of each wall into t->nwc */
+static int count_wall_contacts(granula_triaxial *t) {
   granula_ctx *ctx = t->ctx;
-  int nwc[6] = {0};
   double d;
   int st = granula_particles_measure(t->ps, GRANULA_M_CONTACTS, &d);
   if (st) return st;
@@ -156,6 +179,7 @@ static int servo_update(granula_triaxial *t) {
     st = granula_particles_get_contacts(t->ps, 0, nc, t->cids, NULL);
     if (st) return st;
   }
+  int nwc[6] = {0};
   for (int64_t c = 0; c < nc; c++) {
     int64_t j = t->cids[2 * c + 1];
     if (j >= 0) continue;
@@ -163,13 +187,26 @@ static int servo_update(granula_triaxial *t) {
     for (int w = 0; w < 6; w++)
       if (t->walls[w] == wi) nwc[w]++;
   }
+  memcpy(t->nwc, nwc, sizeof nwc);
+  memcpy(t->sigc, t->sig, sizeof t->sig);
+  t->updates = 0;
+  return GRANULA_OK;
+}
+
+/* read wall stresses (and, now and then, contact counts); set servo velocities */
+static int servo_update(granula_triaxial *t) {
+  int st, stale = t->updates >= COUNT_EVERY;
   for (int w = 0; w < 6; w++) {
     double f[3];
     st = granula_particles_wall_force(t->ps, t->walls[w], f);
     if (st) return st;
     double fn = (w & 1) ? f[w / 2] : -f[w / 2]; /* push outward = compression */
     t->sig[w] = fn / area(t, w);
+    if (t->servo[w] && (t->nwc[w] == 0 || fabs(t->sig[w] - t->sigc[w]) > 0.25 * t->target[w])) stale = 1;
   }
+  if (stale && (st = count_wall_contacts(t))) return st;
+  t->updates++;
+  const int *nwc = t->nwc;
   double vcap = t->vmax > 0 ? t->vmax : (t->dt_u > 0 ? 0.01 * t->dmin / t->dt_u : 0);
   for (int w = 0; w < 6; w++) {
     if (!t->servo[w]) continue;
@@ -178,7 +215,12 @@ static int servo_update(granula_triaxial *t) {
     /* PI: the integral part (10% of the proportional gain per update)
      * learns the steady speed of a dilating or contracting sample, which a
      * pure proportional servo only reaches with a lag error v / G */
-    t->vint[w] += 0.1 * G * e;
+    /* in compression the integral part is reset whenever the error
+     * changes sign (RESET_ON_CROSS): it may learn a creep speed but not
+     * carry the wall through the target into an oscillation */
+    if (!t->shearing && RESET_ON_CROSS && e * t->eprev[w] < 0) t->vint[w] = 0;
+    t->eprev[w] = e;
+    t->vint[w] += t->ki * G * e;
     if (vcap > 0) t->vint[w] = t->vint[w] > vcap ? vcap : t->vint[w] < -vcap ? -vcap : t->vint[w];
     double v = t->vint[w] + G * e;
     if (vcap > 0) v = v > vcap ? vcap : v < -vcap ? -vcap : v;
@@ -212,6 +254,11 @@ int granula_triaxial_compress(granula_triaxial *t, double p0, double rel_tol, do
     t->vint[w] = 0;
   }
   t->shearing = 0;
+  /* proportional only: a static target needs no integral term, and with
+   * it (0.1 G per update) the servo kept a compressed 500-grain sample
+   * ringing (kinetic energy 10x the elastic energy of its contacts) for
+   * 150000 steps; without it the same sample came to rest */
+  t->ki = KI_COMPRESS;
   int ok = 0, st = GRANULA_OK;
   for (int64_t s = 0; s < max_steps; s += t->interval) {
     st = chunk(t);
@@ -220,10 +267,14 @@ int granula_triaxial_compress(granula_triaxial *t, double p0, double rel_tol, do
     for (int w = 0; w < 6; w++)
       if (fabs(t->sig[w] - p0) > rel_tol * p0) good = 0;
     if (good) {
-      double kt, kr;
+      /* translational energy only, as granula_scene_deposit: a grain
+       * spinning about its contact normal meets no resistance (no
+       * twisting moment) and would hold a rotational criterion off for
+       * ever (measured: after friction is restored the rotational energy
+       * of a compressed 1000-grain sample decays by 1% per 5000 steps) */
+      double kt;
       granula_particles_measure(t->ps, GRANULA_M_KINETIC_TRANSLATIONAL, &kt);
-      granula_particles_measure(t->ps, GRANULA_M_KINETIC_ROTATIONAL, &kr);
-      if (kt + kr < ke_threshold) {
+      if (kt < ke_threshold) {
         ok = 1;
         break;
       }
@@ -251,6 +302,7 @@ int granula_triaxial_start_shear(granula_triaxial *t, double rate, double sigma3
   t->vin[4] = t->vin[5] = 0.5 * rate * t->L0[2];
   t->rate = rate;
   t->shearing = 1;
+  t->ki = 0.1;
   return apply_velocities(t);
 }
 

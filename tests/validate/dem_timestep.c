@@ -13,18 +13,19 @@
  *  - dense box (20 x 20 x 50 mm): one seed, reported for information
  *    (about 30 times more collisions, hence ~sqrt(30) more drift).
  *
- * Exit status 0 if every dilute-box row passes and 1e-6 s is refused.
- * Cost: about 1.1e9 particle-steps, ~1-2 min on 2 cores. */
+ * Rows through report.h (tolerances: the dilute mean at most the peers'
+ * value -- a drift of either sign per collision makes the peers' number
+ * one draw of the same random walk, so the mean of 8 seeds must not be
+ * worse; 1e-6 s must be refused).  Exit status 0 if every dilute-box row
+ * passes and 1e-6 s is refused.  Cost: about 1.1e9 particle-steps, ~1-2
+ * min on 2 cores. */
 #include <stdio.h>
-#include <time.h>
 
 #include "dem_common.h"
+#include "report.h"
 
-static double now(void) {
-  struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
+/* format into a char array and yield it (for vr_row arguments) */
+#define FMT(buf, ...) (snprintf(buf, sizeof buf, __VA_ARGS__), buf)
 
 /* Run one box; returns the status of the run. */
 static int run_box(const double hi[3], double dt, uint64_t seed, double *d_end, double *d_max, double *dcrit,
@@ -45,16 +46,26 @@ static int run_box(const double hi[3], double dt, uint64_t seed, double *d_end, 
 }
 
 int main(void) {
+  const char *E = "Time step selection (Ch. 4.2)";
   const double dts[4] = {1.0e-7, 2.0e-7, 5.0e-7, 1.0e-6};
   const double peers[4] = {5.6e-5, 1.1e-3, 9.2e-2, -1};
+  const char *thesis[4] = {"conserved (Fig. 4-2)", "not conserved", "not conserved", "—"};
   const int nseeds = 8;
-  int failures = 0;
-  char msg[512];
-  printf("dem_timestep: undamped 1250-particle box, relative energy drift after 10 ms (Zhao thesis Ch. 4.2)\n");
-  printf("%9s | %-36s | %-22s | %9s | %s\n", "dt (s)", "dilute 100 mm cube: mean (max), 8 seeds", "dense 20x20x50 mm",
-         "peers", "verdict");
+  char msg[512], a[128], b[128], c[128], d[128], note[768];
+  vr_report rep;
+  vr_open(&rep, "dem_timestep");
+  vr_text(&rep, E,
+          "The undamped box of thesis Ch. 4.2: %d spheres of D = 2 mm, K_n = 3e7 N/m, rho = 2650 kg/m^3, no gravity, "
+          "friction, rolling resistance or damping, every velocity component uniform in [-1, 1] m/s, six walls.  The "
+          "quantity is the relative change of the total energy (kinetic + elastic) after 10 ms.  The thesis gives no "
+          "box size: the dilute box (100 mm cube, about 0.3 collisions per particle) is the regime of the LAMMPS and "
+          "LIGGGHTS numbers of issue 2, the dense box (20 x 20 x 50 mm, about 10 collisions per particle) is reported "
+          "for information.  Velocity Verlet changes the energy of each collision by a relative error of either sign, "
+          "so the drift is a random walk over collisions: the tolerance is that the mean over 8 seeds is not above the "
+          "peers' single value.  1e-6 s is above sqrt(m/K_n) (ERRATA 9) and must be refused.",
+          DEM_BOX_N);
   for (int i = 0; i < 4; i++) {
-    double t0 = now(), mean = 0, worst = 0, d_end = 0, d_max = 0, dcrit = 0;
+    double t0 = vr_now(), mean = 0, worst = 0, d_end = 0, d_max = 0, dcrit = 0;
     int st = GRANULA_OK;
     for (int s = 1; s <= nseeds && st == GRANULA_OK; s++) {
       st = run_box(DEM_BOX_DILUTE, dts[i], (uint64_t)s, &d_end, &d_max, &dcrit, msg, sizeof msg);
@@ -63,32 +74,28 @@ int main(void) {
     }
     if (peers[i] < 0) {
       int ok = st == GRANULA_E_UNSTABLE;
-      printf("%9.1e | %-36s | %-22s | %9s | %s (critical step %.3e s)\n", dts[i], ok ? "refused" : "NOT REFUSED",
-             "-", "unstable", ok ? "ok" : "FAIL", dcrit);
-      if (ok) printf("          message: %s\n", msg);
-      failures += !ok;
+      vr_row(&rep, E, FMT(c, "dt = %.0e s", dts[i]), ok ? "refused (GRANULA_E_UNSTABLE)" : "NOT REFUSED",
+             "above the critical step", "unstable (LAMMPS, LIGGGHTS)", "—", vr_now() - t0, ok ? VR_PASS : VR_FAIL,
+             FMT(note, "critical step sqrt(m/K_n) = %.3e s; message: %s", dcrit, ok ? msg : granula_status_name(st)));
       continue;
     }
     if (st != GRANULA_OK) {
-      printf("%9.1e | failed: %s (%s)\n", dts[i], granula_status_name(st), msg);
-      failures++;
+      vr_row(&rep, E, FMT(c, "energy drift after 10 ms, dilute box, dt = %.0e s", dts[i]), "failed", thesis[i],
+             FMT(b, "%.1e", peers[i]), "—", vr_now() - t0, VR_FAIL, FMT(note, "%s: %s", granula_status_name(st), msg));
       continue;
     }
-    double dd_end = 0, dd_max = 0;
-    int st2 = run_box(DEM_BOX_DENSE, dts[i], 20140607u, &dd_end, &dd_max, &dcrit, msg, sizeof msg);
-    char dense[64];
-    if (st2 == GRANULA_OK)
-      snprintf(dense, sizeof dense, "%.2e (max %.2e)", dd_end, dd_max);
-    else
-      snprintf(dense, sizeof dense, "%s", granula_status_name(st2));
-    char dil[64];
-    snprintf(dil, sizeof dil, "%.2e (%.2e)", mean, worst);
     int ok = mean <= peers[i];
-    printf("%9.1e | %-36s | %-22s | %9.1e | %s  [%.0f s]\n", dts[i], dil, dense, peers[i],
-           ok ? "ok (mean <= peers)" : "WORSE THAN PEERS", now() - t0);
+    vr_row(&rep, E, FMT(c, "energy drift after 10 ms, dilute box, dt = %.0e s", dts[i]),
+           FMT(a, "%.2e (max %.2e, %d seeds)", mean, worst, nseeds), thesis[i],
+           FMT(b, "%.1e (LAMMPS, LIGGGHTS)", peers[i]), FMT(d, "x%.2f of the peers", mean / peers[i]), vr_now() - t0,
+           ok ? VR_PASS : VR_FAIL,
+           FMT(note, "lambda = dt / sqrt(m/K_n) = %.2f; tolerance: mean <= the peers' value", dts[i] / dcrit));
+    double t1 = vr_now(), dd_end = 0, dd_max = 0;
+    int st2 = run_box(DEM_BOX_DENSE, dts[i], 20140607u, &dd_end, &dd_max, &dcrit, msg, sizeof msg);
+    vr_row(&rep, E, FMT(c, "energy drift after 10 ms, dense box, dt = %.0e s", dts[i]),
+           st2 == GRANULA_OK ? FMT(a, "%.2e (max %.2e, 1 seed)", dd_end, dd_max) : granula_status_name(st2), thesis[i],
+           "—", "—", vr_now() - t1, VR_INFO, "about 30x the collisions of the dilute box: about sqrt(30) x its drift");
     fflush(stdout);
-    failures += !ok;
   }
-  printf("dem_timestep: %s\n", failures ? "FAILED" : "passed");
-  return failures ? 1 : 0;
+  return vr_close(&rep);
 }

@@ -1,30 +1,129 @@
-/* make validate: angle of repose (Zhao thesis Ch. 4.3.2, Fig. 4-11) at
- * reduced depth (periodic 10 mm, about 4 grains, instead of 30 mm), for
- * eta = 0.1 (thesis 31.3 deg) and eta = 0 (free rolling: lower), two seeds
- * each.  Pass bands: eta = 0.1 within 5 deg of 31.3 (the thesis's own
- * two-location error bars are about 2 deg; a 4-grain-deep periodic slice
- * adds scatter), and eta = 0 below eta = 0.1.  Writes
- * validate_repose_eta{0,01}_s{1,2}.csv. */
+/* make validate: angle of repose (Zhao thesis Ch. 4.3.2, Fig. 4-11),
+ * reported through report.h.
+ *
+ * The thesis's 0.05 m x 0.05 m column on a rough floor, in a periodic
+ * slice 10 mm deep (about 4 grains; the thesis gives no depth for this
+ * model) at 100 g (ERRATA 8: the deposit depends on g only through
+ * [eps] = rho g H (1 - n) D / K_n, 6e-6 here; time scales as sqrt(H/g)).
+ * eta = 0.1 (thesis 31.3 deg) and eta = 0 (free rolling: lower), two
+ * seeds each, two runs at a time in forked processes.
+ *
+ * Tolerances (not loosened to make a row pass):
+ *   eta = 0.1: mean of the seeds within 5 deg of 31.3 -- the thesis's own
+ *     error bars (two locations on one slope) are about 2 deg, and a
+ *     4-grain-deep periodic slice adds scatter (seed spread reported);
+ *   eta = 0 below eta = 0.1 for the seed means (Fig. 4-11);
+ *   at rest: the steepest slope at the end within 1 deg of its value
+ *     0.02 s earlier (about 3 sqrt(H/g)), else the row says the deposit
+ *     was still changing.
+ */
 #define _POSIX_C_SOURCE 200809L
+#include "report.h"
 #include "scene_common.h"
 
+enum { NRUN = 4 };
+
+static sc_repose_params P[NRUN];
+static char csv[NRUN][512];
+
+static int run_fn(int i, void *res, void *user) {
+  (void)user;
+  return sc_repose(&P[i], (sc_repose_result *)res);
+}
+
+static void run_done(int i, void *user) {
+  sc_repose_result *r = (sc_repose_result *)user + i;
+  printf("  done: eta %.1f seed %llu: angle %.1f deg (%.1f at t_check), %.0f s\n", P[i].eta,
+         (unsigned long long)P[i].seed, r->angle, r->angle_check, r->wall);
+  fflush(stdout);
+}
+
 int main(void) {
-  int fails = 0;
-  double mean[2] = {0, 0};
-  printf("%-5s %-5s %6s %8s %8s %8s %7s\n", "eta", "seed", "N", "angle", "H_f", "front", "wall_s");
-  for (int e = 0; e < 2; e++)
-    for (int seed = 1; seed <= 2; seed++) {
-      double eta = e ? 0.1 : 0.0;
-      char csv[128];
-      snprintf(csv, sizeof csv, "validate_repose_eta%s_s%d.csv", e ? "01" : "0", seed);
-      sc_repose_result r;
-      if (sc_repose(eta, 0.01, (uint64_t)(97 + 10 * seed), csv, &r)) return 1;
-      printf("%-5.2f %-5d %6zu %8.1f %8.4f %8.4f %7.0f%s\n", eta, seed, r.n, r.angle, r.height, r.front, r.wall,
-             r.settled ? "" : "  (not at rest)");
-      mean[e] += 0.5 * r.angle;
+  const char *E = "Angle of repose (Ch. 4.3.2)";
+  for (int i = 0; i < NRUN; i++) {
+    char name[64];
+    P[i].eta = i < 2 ? 0.1 : 0.0;
+    P[i].depth = 0.01;
+    P[i].seed = (uint64_t)(97 + 10 * (i % 2 + 1));
+    P[i].t_fill = 0.04;
+    P[i].t_check = 0.04;
+    P[i].t_max = 0.06;
+    snprintf(name, sizeof name, "repose_eta%s_s%d", i < 2 ? "01" : "0", i % 2 + 1);
+    P[i].csv = vr_csv_path(csv[i], sizeof csv[i], name);
+  }
+  sc_repose_result R[NRUN];
+  int ok[NRUN];
+  memset(R, 0, sizeof R);
+  double t0 = vr_now();
+  printf("repose: %d runs, 2 at a time\n", NRUN);
+  sc_run_parallel(NRUN, 2, sizeof R[0], R, ok, run_fn, run_done, R);
+  double wall = vr_now() - t0;
+  vr_report rep;
+  vr_open(&rep, "repose_validate");
+  vr_text(&rep, E,
+          "A 0.05 m x 0.05 m column (the thesis's size) filled under gravity with contact damping (30%% of critical, "
+          "a preparation device switched off before the gate goes), on a rough floor of fixed grains of the same PSD, "
+          "smooth back wall and gate; periodic depth 10 mm (about 4 grains; the thesis gives none), %zu grains + %lld "
+          "floor grains, g = 981 m/s^2 (ERRATA 8), dt = 1e-7 s, theta = 30 deg, beta = 1.  The collapse is undamped "
+          "and run for %.2f s (8.4 sqrt(H/g)).  The angle is the steepest 20 mm least-squares slope of the "
+          "contact-point profile between 10%% and 90%% of the deposit height (the thesis reads the steepest angle of "
+          "the profile); the mean slope between 20%% and 80%% is given in the notes.  Total wall time %.0f s for %d runs "
+          "(2 at a time).",
+          R[0].n, (long long)R[0].nfloor, P[0].t_max, wall, NRUN);
+  double mean[2] = {0, 0}, lo[2] = {1e9, 1e9}, hi[2] = {-1e9, -1e9}, w[2] = {0, 0};
+  int cnt[2] = {0, 0};
+  char a[128], b[128], c[128], note[512];
+  for (int i = 0; i < NRUN; i++) {
+    int e = i < 2 ? 1 : 0;
+    if (!ok[i]) {
+      vr_row(&rep, E, FMT(c, "angle of repose, eta = %.1f, seed %d", P[i].eta, i % 2 + 1), "run failed", "—", "—", "—", 0,
+             VR_FAIL, "the run did not finish");
+      continue;
     }
-  printf("mean angle: eta = 0.1: %.1f deg (thesis 31.3); eta = 0: %.1f deg (thesis: lower)\n", mean[1], mean[0]);
-  if (fabs(mean[1] - 31.3) > 5) fails++, printf("FAIL: eta = 0.1 angle %.1f\n", mean[1]);
-  if (!(mean[0] < mean[1])) fails++, printf("FAIL: eta = 0 not below eta = 0.1\n");
-  return fails ? 1 : 0;
+    const sc_repose_result *r = &R[i];
+    int still = fabs(r->angle - r->angle_check) > 1.0;
+    snprintf(c, sizeof c, "angle of repose, eta = %.1f, seed %d", P[i].eta, i % 2 + 1);
+    snprintf(note, sizeof note,
+             "mean slope %.1f°; %.1f° at t = %.2f s; deposit height %.4f m (column %.4f m), 1%% front %.3f m; %s", r->mean_angle,
+             r->angle_check, P[i].t_check, r->height, r->column_height, r->front,
+             r->settled ? "at rest (kinetic-energy criterion)" : still ? "STILL CHANGING" : "slope steady (a few grains still roll)");
+    vr_row(&rep, E, c, FMT(a, "%.1f°", r->angle), e ? "31.3°" : "below eta = 0.1", "—",
+           e ? FMT(b, "%+.1f°", r->angle - 31.3) : "—", r->wall, still ? VR_FAIL : VR_INFO, note);
+    mean[e] += r->angle, cnt[e]++, w[e] += r->wall;
+    if (r->angle < lo[e]) lo[e] = r->angle;
+    if (r->angle > hi[e]) hi[e] = r->angle;
+  }
+  for (int e = 0; e < 2; e++) mean[e] = cnt[e] ? mean[e] / cnt[e] : NAN;
+  if (cnt[1])
+    vr_row(&rep, E, "angle of repose, eta = 0.1 (mean of seeds)", FMT(a, "%.1f° (%.1f-%.1f, %d seeds)", mean[1], lo[1], hi[1], cnt[1]),
+           "31.3°", "31° coarse quartz sand (Lube et al. 2005)", FMT(b, "%+.1f°", mean[1] - 31.3), w[1],
+           fabs(mean[1] - 31.3) <= 5 ? VR_PASS : VR_FAIL, "tolerance ±5°");
+  if (cnt[0] && cnt[1])
+    vr_row(&rep, E, "eta = 0 minus eta = 0.1 (seed means)", FMT(a, "%+.1f°", mean[0] - mean[1]), "< 0 (Fig. 4-11)", "—",
+           "—", w[0] + w[1], mean[0] < mean[1] ? VR_PASS : VR_FAIL, FMT(c, "eta = 0: %.1f° (%.1f-%.1f)", mean[0], lo[0], hi[0]));
+  /* profiles for the plot: one block per run */
+  char path[512], line[256];
+  FILE *f = fopen(vr_csv_path(path, sizeof path, "repose_profile"), "w");
+  if (f) {
+    for (int i = 0; i < NRUN; i++) {
+      FILE *g = ok[i] ? fopen(csv[i], "r") : NULL;
+      if (!g) continue;
+      fprintf(f, "eta %.1f seed %d,height\n", P[i].eta, i % 2 + 1); /* block header: the plot's title */
+      int first = 1;
+      while (fgets(line, sizeof line, g)) {
+        if (first) {
+          first = 0;
+          continue;
+        }
+        fputs(line, f);
+      }
+      fprintf(f, "\n\n");
+      fclose(g);
+    }
+    fclose(f);
+    vr_plot(&rep, E, "repose_profile",
+            "Deposit surface profiles (contact points) after the collapse, eta = 0.1 and 0, two seeds each; the "
+            "dashed line has the thesis's 31.3°");
+  }
+  return vr_close(&rep);
 }

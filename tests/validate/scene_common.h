@@ -5,10 +5,18 @@
 
 #include "granula.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
+#include <sys/types.h>
+#include <sys/wait.h>
 #include <time.h>
+#include <unistd.h>
+
+/* format into a char array and yield it (for vr_row arguments) */
+#define FMT(buf, ...) (snprintf(buf, sizeof buf, __VA_ARGS__), buf)
 
 #define SC_DEG (180.0 / 3.14159265358979323846)
 #define SC_TRY(call)                                                                 \
@@ -22,6 +30,66 @@
     }                                                                                \
   } while (0)
 
+/* Run fn(i, result_i, user) for i = 0..n-1, at most nproc at a time, each
+ * in a forked child (the runs are independent and single-threaded, so two
+ * processes use two cores better than one threaded 1000-grain system);
+ * result_i (res_size bytes at results + i res_size) comes back through a
+ * pipe.  ok[i] is 1 if the child returned 0 and sent its result.  done
+ * (may be NULL) is called in the parent as each run finishes.  The
+ * number of processes is GRANULA_VALIDATE_JOBS if set, else nproc. */
+static inline void sc_run_parallel(int n, int nproc, size_t res_size, void *results, int *ok,
+                                   int (*fn)(int i, void *res, void *user), void (*done)(int i, void *user),
+                                   void *user) {
+  if (getenv("GRANULA_VALIDATE_JOBS")) nproc = atoi(getenv("GRANULA_VALIDATE_JOBS"));
+  if (nproc < 1) nproc = 1;
+  pid_t *pid = calloc((size_t)n + 1, sizeof *pid);
+  int *fd = calloc((size_t)n + 1, sizeof *fd), active = 0, next = 0;
+  if (!pid || !fd) {
+    free(pid), free(fd);
+    return;
+  }
+  for (int i = 0; i < n; i++) pid[i] = -1, fd[i] = -1, ok[i] = 0;
+  while (next < n || active > 0) {
+    if (next < n && active < nproc) {
+      int pfd[2];
+      if (pipe(pfd)) break;
+      fflush(stdout);
+      fflush(stderr);
+      pid_t c = fork();
+      if (c == 0) {
+        close(pfd[0]);
+        char *buf = calloc(1, res_size);
+        int st = !buf || fn(next, buf, user);
+        if (!st && write(pfd[1], buf, res_size) != (ssize_t)res_size) st = 1;
+        close(pfd[1]);
+        _exit(st ? 1 : 0);
+      }
+      close(pfd[1]);
+      if (c < 0) {
+        close(pfd[0]);
+        break;
+      }
+      pid[next] = c, fd[next] = pfd[0], active++, next++;
+      continue;
+    }
+    int status;
+    pid_t w = waitpid(-1, &status, 0);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    for (int i = 0; i < n; i++)
+      if (pid[i] == w) {
+        char *dst = (char *)results + (size_t)i * res_size;
+        ok[i] = WIFEXITED(status) && WEXITSTATUS(status) == 0 && read(fd[i], dst, res_size) == (ssize_t)res_size;
+        close(fd[i]);
+        pid[i] = -1, active--;
+        if (done) done(i, user);
+      }
+  }
+  free(pid), free(fd);
+}
+
 /* the thesis's narrow PSD (D10 = 2 mm, dmax / dmin = 2), by mass */
 static const double SC_D[5] = {1.8e-3, 2.0e-3, 2.4e-3, 3.0e-3, 3.6e-3}, SC_P[5] = {0, 10, 50, 85, 100};
 
@@ -31,15 +99,119 @@ static inline double sc_now(void) {
   return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* Porosity of the box [lo, hi] by point counting: the fraction of the
+ * points of a regular m x m x m grid (cell centres) that lie in no sphere.
+ * The statistical error of a random point set of the same size would be
+ * sqrt(n (1 - n) / m^3), 0.0013 for m = 60; a regular grid does better.
+ * Used instead of granula_measure_porosity for boxes a few grains wide,
+ * where that function's cap-volume formula double-counts the volume of
+ * spheres cut by two faces at once (it reported 0.41 for boxes whose
+ * porosity is 0.37).  Returns NAN on allocation failure. */
+static inline double sc_porosity_points(granula_particles *ps, const double lo[3], const double hi[3], int m) {
+  int64_t n;
+  if (granula_particles_count(ps, &n) || n <= 0) return NAN;
+  double *x = malloc(3 * (size_t)n * sizeof *x), *r = malloc((size_t)n * sizeof *r);
+  const int G = 24; /* bins per side of the sphere lookup */
+  int64_t *head = malloc((size_t)(G * G * G) * sizeof *head), *next = malloc((size_t)n * sizeof *next);
+  if (!x || !r || !head || !next) {
+    free(x), free(r), free(head), free(next);
+    return NAN;
+  }
+  granula_particles_get(ps, GRANULA_P_POSITION, 0, n, x);
+  granula_particles_get(ps, GRANULA_P_RADIUS, 0, n, r);
+  double rmax = 0, blo[3], bw[3];
+  for (int64_t i = 0; i < n; i++) rmax = fmax(rmax, r[i]);
+  for (int k = 0; k < 3; k++) blo[k] = lo[k] - rmax, bw[k] = (hi[k] - lo[k] + 2 * rmax) / G;
+  for (int c = 0; c < G * G * G; c++) head[c] = -1;
+  for (int64_t i = 0; i < n; i++) {
+    int c[3], out = 0;
+    for (int k = 0; k < 3; k++) {
+      c[k] = (int)floor((x[3 * i + k] - blo[k]) / bw[k]);
+      if (c[k] < 0 || c[k] >= G) out = 1;
+    }
+    if (out) continue;
+    int id = (c[2] * G + c[1]) * G + c[0];
+    next[i] = head[id], head[id] = i;
+  }
+  /* a sphere covering a point lies within rmax of it: search the bins
+   * within ceil(rmax / bw) */
+  int reach[3];
+  for (int k = 0; k < 3; k++) reach[k] = (int)ceil(rmax / bw[k]);
+  long solid = 0, tot = 0;
+  for (int iz = 0; iz < m; iz++)
+    for (int iy = 0; iy < m; iy++)
+      for (int ix = 0; ix < m; ix++) {
+        double q[3] = {lo[0] + (ix + 0.5) * (hi[0] - lo[0]) / m, lo[1] + (iy + 0.5) * (hi[1] - lo[1]) / m,
+                       lo[2] + (iz + 0.5) * (hi[2] - lo[2]) / m};
+        int c[3], hit = 0;
+        for (int k = 0; k < 3; k++) c[k] = (int)floor((q[k] - blo[k]) / bw[k]);
+        for (int a = c[2] - reach[2]; a <= c[2] + reach[2] && !hit; a++)
+          for (int b = c[1] - reach[1]; b <= c[1] + reach[1] && !hit; b++)
+            for (int e = c[0] - reach[0]; e <= c[0] + reach[0] && !hit; e++) {
+              if (a < 0 || b < 0 || e < 0 || a >= G || b >= G || e >= G) continue;
+              for (int64_t j = head[(a * G + b) * G + e]; j >= 0; j = next[j]) {
+                double dx = q[0] - x[3 * j], dy = q[1] - x[3 * j + 1], dz = q[2] - x[3 * j + 2];
+                if (dx * dx + dy * dy + dz * dz < r[j] * r[j]) {
+                  hit = 1;
+                  break;
+                }
+              }
+            }
+        solid += hit;
+        tot++;
+      }
+  free(x), free(r), free(head), free(next);
+  return 1.0 - (double)solid / (double)tot;
+}
+
+/* One drained triaxial test (Zhao thesis Ch. 4.3.1). */
 typedef struct {
-  double phi_peak, phi_cv, n_after, n_interior, n_final, lat_err, wall;
+  int dense;           /* 1: dense protocol (thesis 4.3.1.1 (i)-(iii)), 0: loose */
+  double p0;           /* confining pressure, Pa */
+  size_t n;            /* grains requested */
+  double eps_max;      /* axial strain at the end of shear */
+  uint64_t seed;       /* packing seed (the PSD stream uses seed + 1) */
+  double theta_deg;    /* inter-particle friction angle */
+  double eta, beta;    /* rolling plastic moment coefficient and stiffness factor */
+  double inertial;     /* inertial number of the shear, I = rate d50 sqrt(rho / p0) */
+  double mu_prep;      /* friction coefficient of dense stage (i) (the thesis: 0) */
+  double prep_alpha;   /* servo gain alpha of the compression stages (default 0.5) */
+  double lambda;       /* dt = lambda sqrt(m_min / K_n) */
+  double prep_ke;      /* at rest: kinetic energy below prep_ke p0 V */
+  int64_t prep_steps;  /* most steps per compression stage */
+  const char *csv;     /* shear history (NULL: none) */
+  int verbose;         /* stage timings to stderr */
+  /* called after the preparation (may be NULL); non-zero stops the run */
+  int (*after_prep)(granula_particles *ps, granula_triaxial *tx, void *user);
+  void *user;
+} sc_tx_params;
+
+static inline sc_tx_params sc_tx_defaults(void) {
+  sc_tx_params p = {1, 100e3, 1000, 0.25, 2024, 30.0, 0.1, 1.0, 2e-3, 0.0, 0.5, 0.2, 3e-5, 150000, NULL, 0, NULL, NULL};
+  return p;
+}
+
+typedef struct {
+  double phi_peak, eps_peak, phi_cv; /* deg; phi_cv = mean sin(phi) over eps_a >= 0.8 eps_max */
+  double n_prep, n_interior, n_final; /* porosity after preparation (cell; one dmax inside), at the end */
+  double eps_v_final, eps_v_min;     /* volumetric strain at the end (compression +), its minimum */
+  double lat_err;                    /* worst |lateral - p0| / p0 after 1% strain */
+  double inertial, rate, dt;         /* shear inertial number with d50, axial rate 1/s, step s */
+  double coord;                      /* mean coordination number after preparation */
+  double width_d50;                  /* cell width after preparation in d50 */
+  double t_prep, wall;               /* wall seconds: preparation, total */
+  int prep_converged;
   size_t n;
 } sc_tx_result;
 
-/* Drained triaxial test as examples/triaxial.c; CSV to csv (may be NULL). */
-static inline int sc_triaxial(int dense, double p0, size_t N, double eps_max, uint64_t seed, const char *csv,
-                              sc_tx_result *res) {
-  const double rho = 2.65e12, kn = 3e7, mu = tan(30 / SC_DEG), eta = 0.1;
+/* d50 by mass of the PSD below (a mass-weighted median diameter) */
+#define SC_D50 2.4e-3
+
+/* Drained triaxial test as examples/triaxial.c; the shear history goes to
+ * p->csv (eps_axial, eps_vol, q, p, sin_phi, porosity every 0.25% strain). */
+static inline int sc_triaxial(const sc_tx_params *p, sc_tx_result *res) {
+  const double rho = 2.65e12, kn = 3e7, ks = 2.7e7, mu = tan(p->theta_deg / SC_DEG), eta = p->eta, p0 = p->p0;
+  const size_t N = p->n;
   double t0 = sc_now();
   granula_ctx *ctx;
   if (granula_ctx_create(NULL, NULL, &ctx)) return 1;
@@ -48,15 +220,19 @@ static inline int sc_triaxial(int dense, double p0, size_t N, double eps_max, ui
   int sand, wm;
   SC_TRY(granula_particles_add_material(ps, &sand));
   SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_DENSITY, rho));
-  SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_FRICTION, dense ? 0.0 : mu));
-  SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_ROLLING_BETA, 1.0));
-  SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_ROLLING_ETA, dense ? 0.0 : eta));
+  SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_KN, kn));
+  SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_KS, ks));
+  SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_FRICTION, p->dense ? p->mu_prep : mu));
+  SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_ROLLING_BETA, p->beta));
+  SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_ROLLING_ETA, p->dense ? 0.0 : eta));
   SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_NORMAL, 0.3));
   SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_TANGENTIAL, 0.3));
   SC_TRY(granula_particles_add_material(ps, &wm));
+  SC_TRY(granula_particles_set_material(ps, wm, GRANULA_MAT_KN, kn));
   SC_TRY(granula_particles_set_material(ps, wm, GRANULA_MAT_FRICTION, 0.0));
+  SC_TRY(granula_particles_set_material(ps, wm, GRANULA_MAT_ROLLING_ETA, 0.0));
   granula_psd *psd;
-  SC_TRY(granula_psd_create_table(ctx, 5, SC_D, SC_P, GRANULA_PSD_BY_MASS, seed, &psd));
+  SC_TRY(granula_psd_create_table(ctx, 5, SC_D, SC_P, GRANULA_PSD_BY_MASS, (int64_t)p->seed + 1, &psd));
   double vm;
   SC_TRY(granula_psd_mean_volume(psd, &vm));
   double L = cbrt((double)N * vm / 0.32);
@@ -64,57 +240,88 @@ static inline int sc_triaxial(int dense, double p0, size_t N, double eps_max, ui
   double *x = malloc(3 * N * sizeof *x), *r = malloc(N * sizeof *r);
   int *m = malloc(N * sizeof *m);
   size_t placed;
-  SC_TRY(granula_pack_random(psd, seed + 1, lo, hi, NULL, N, 200, 0.0, x, r, &placed, NULL));
+  SC_TRY(granula_pack_random(psd, (int64_t)p->seed, lo, hi, NULL, N, 200, 0.0, x, r, &placed, NULL));
   for (size_t i = 0; i < placed; i++) m[i] = sand;
   SC_TRY(granula_particles_add(ps, placed, x, NULL, r, m, NULL));
   free(x), free(r), free(m);
   double dtc;
   SC_TRY(granula_particles_critical_timestep(ps, &dtc));
-  double dt = 0.2 * dtc;
+  double dt = p->lambda * dtc;
   SC_TRY(granula_particles_set_timestep(ps, dt));
   granula_triaxial *tx;
   SC_TRY(granula_triaxial_create(ps, lo, hi, wm, kn, &tx));
-  double ke = 3e-5 * p0 * L * L * L;
-  int ok;
-  SC_TRY(granula_triaxial_compress(tx, p0, 0.02, ke, 150000, &ok));
-  if (dense) {
+  SC_TRY(granula_triaxial_set_servo(tx, p->prep_alpha, 2, 0));
+  double ke = p->prep_ke * p0 * L * L * L;
+  int ok1 = 1, ok;
+  SC_TRY(granula_triaxial_compress(tx, p0, 0.02, ke, p->prep_steps, &ok));
+  double s[GRANULA_TX_STATE];
+  if (p->verbose) {
+    SC_TRY(granula_triaxial_state(tx, s));
+    fprintf(stderr, "  stage 1: porosity %.4f (%s) after %.0f s\n", s[GRANULA_TX_POROSITY], ok ? "converged" : "not converged",
+            sc_now() - t0);
+  }
+  if (p->dense) {
+    ok1 = ok;
     SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_FRICTION, mu));
     SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_ROLLING_ETA, eta));
-    SC_TRY(granula_triaxial_compress(tx, p0, 0.02, ke, 150000, &ok));
+    SC_TRY(granula_triaxial_compress(tx, p0, 0.02, ke, p->prep_steps, &ok));
+    if (p->verbose) {
+      SC_TRY(granula_triaxial_state(tx, s));
+      fprintf(stderr, "  stage 3: porosity %.4f (%s) after %.0f s\n", s[GRANULA_TX_POROSITY],
+              ok ? "converged" : "not converged", sc_now() - t0);
+    }
   }
-  double s[GRANULA_TX_STATE];
+  res->prep_converged = ok && ok1;
   SC_TRY(granula_triaxial_state(tx, s));
   res->n = placed;
-  res->n_after = s[GRANULA_TX_POROSITY];
+  res->n_prep = s[GRANULA_TX_POROSITY];
+  res->width_d50 = cbrt(s[GRANULA_TX_VOLUME]) / SC_D50;
   double ilo[3], ihi[3];
-  for (int k = 0; k < 3; k++) ilo[k] = s[GRANULA_TX_LO + k] + 3.6e-3, ihi[k] = s[GRANULA_TX_HI + k] - 3.6e-3;
-  SC_TRY(granula_measure_porosity(ps, ilo, ihi, &res->n_interior, NULL));
+  for (int k = 0; k < 3; k++) ilo[k] = s[GRANULA_TX_LO + k] + SC_D50, ihi[k] = s[GRANULA_TX_HI + k] - SC_D50;
+  res->n_interior = sc_porosity_points(ps, ilo, ihi, 60);
+  SC_TRY(granula_particles_measure(ps, GRANULA_M_COORDINATION, &res->coord));
+  res->t_prep = sc_now() - t0;
+  if (p->after_prep && p->after_prep(ps, tx, p->user)) return 1;
   SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_NORMAL, 0.0));
   SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_TANGENTIAL, 0.0));
-  double rate = 2e-3 / (2.5e-3 * sqrt(rho / p0)); /* inertial number 2e-3 */
+  double rate = p->inertial / (SC_D50 * sqrt(rho / p0));
+  res->inertial = p->inertial;
+  res->rate = rate;
+  res->dt = dt;
+  SC_TRY(granula_triaxial_set_servo(tx, 0.5, 2, 0));
   SC_TRY(granula_triaxial_start_shear(tx, rate, p0));
-  FILE *f = csv ? fopen(csv, "w") : NULL;
+  FILE *f = p->csv ? fopen(p->csv, "w") : NULL;
   if (f) fprintf(f, "eps_axial,eps_vol,q_kPa,p_kPa,sin_phi,porosity\n");
   int64_t chunk = (int64_t)(0.0025 / rate / dt);
-  double peak = 0, cv = 0, lat = 0;
-  int ncv = 0;
-  for (;;) {
+  if (chunk < 2) chunk = 2;
+  double peak = 0, cv = 0, lat = 0, prev[2] = {0, 0}, epk = 0, evmin = 0;
+  int ncv = 0, k = 0;
+  for (;; k++) {
     SC_TRY(granula_triaxial_step(tx, chunk));
     SC_TRY(granula_triaxial_state(tx, s));
-    double e = s[GRANULA_TX_EPS_AXIAL];
+    double e = s[GRANULA_TX_EPS_AXIAL], sp = s[GRANULA_TX_SIN_PHI];
     if (f)
       fprintf(f, "%.5f,%.5f,%.4f,%.4f,%.5f,%.5f\n", e, s[GRANULA_TX_EPS_VOL], s[GRANULA_TX_Q] / 1e3,
-              s[GRANULA_TX_P] / 1e3, s[GRANULA_TX_SIN_PHI], s[GRANULA_TX_POROSITY]);
-    if (s[GRANULA_TX_SIN_PHI] > peak) peak = s[GRANULA_TX_SIN_PHI];
-    if (e > 0.8 * eps_max) cv += s[GRANULA_TX_SIN_PHI], ncv++;
+              s[GRANULA_TX_P] / 1e3, sp, s[GRANULA_TX_POROSITY]);
+    /* the peak of the running mean over three samples (0.75% strain), so
+     * that one noisy sample does not set it */
+    if (k >= 2 && (sp + prev[0] + prev[1]) / 3 > peak) peak = (sp + prev[0] + prev[1]) / 3, epk = e - 0.0025;
+    prev[1] = prev[0], prev[0] = sp;
+    if (e >= 0.8 * p->eps_max) cv += sp, ncv++;
+    if (s[GRANULA_TX_EPS_VOL] < evmin) evmin = s[GRANULA_TX_EPS_VOL];
     double le = fabs(0.5 * (s[GRANULA_TX_SXX] + s[GRANULA_TX_SYY]) - p0) / p0;
     if (e > 0.01 && le > lat) lat = le;
-    if (e >= eps_max) break;
+    if (p->verbose && k % 20 == 19)
+      fprintf(stderr, "  eps %.3f sin_phi %.3f ev %.4f (%.0f s)\n", e, sp, s[GRANULA_TX_EPS_VOL], sc_now() - t0);
+    if (e >= p->eps_max) break;
   }
   if (f) fclose(f);
   res->phi_peak = asin(peak) * SC_DEG;
+  res->eps_peak = epk;
   res->phi_cv = asin(cv / ncv) * SC_DEG;
   res->n_final = s[GRANULA_TX_POROSITY];
+  res->eps_v_final = s[GRANULA_TX_EPS_VOL];
+  res->eps_v_min = evmin;
   res->lat_err = lat;
   granula_triaxial_destroy(tx);
   granula_psd_destroy(psd);
@@ -124,16 +331,60 @@ static inline int sc_triaxial(int dense, double p0, size_t N, double eps_max, ui
   return 0;
 }
 
+/* Angle of repose from a deposit profile h[nb] over [0, Lx) (NaN bins
+ * empty): the steepest least-squares slope over any 10 consecutive bins
+ * (20 mm, about 8 grains) lying between 10% and 90% of the height above
+ * the floor top ft (the thesis: the steepest angle of the profile), and
+ * the mean slope of the bins between 20% and 80% (x > 20 mm). Degrees. */
+static inline void sc_profile_angles(const double *h, int nb, double Lx, double ft, double *steepest, double *mean) {
+  double hmax = 0, sx = 0, sz = 0, sxx = 0, sxz = 0;
+  int nfit = 0;
+  for (int b = 0; b < nb; b++)
+    if (!isnan(h[b]) && h[b] > hmax) hmax = h[b];
+  for (int b = 0; b < nb; b++) {
+    double xb = (b + 0.5) * Lx / nb, rel = (h[b] - ft) / (hmax - ft);
+    if (isnan(h[b]) || rel < 0.2 || rel > 0.8 || xb < 0.02) continue;
+    sx += xb, sz += h[b], sxx += xb * xb, sxz += xb * h[b], nfit++;
+  }
+  double slope = nfit > 1 ? (nfit * sxz - sx * sz) / (nfit * sxx - sx * sx) : NAN;
+  double steep = 0;
+  for (int b0 = 0; b0 + 10 <= nb; b0++) {
+    double ax = 0, az = 0, axx = 0, axz = 0;
+    int k = 0;
+    for (int b = b0; b < b0 + 10; b++) {
+      double xb = (b + 0.5) * Lx / nb, rel = (h[b] - ft) / (hmax - ft);
+      if (isnan(h[b]) || rel < 0.1 || rel > 0.9) break;
+      ax += xb, az += h[b], axx += xb * xb, axz += xb * h[b], k++;
+    }
+    if (k < 10) continue;
+    double sl = -(k * axz - ax * az) / (k * axx - ax * ax);
+    if (sl > steep) steep = sl;
+  }
+  *steepest = atan(steep) * SC_DEG;
+  *mean = -atan(slope) * SC_DEG;
+}
+
 typedef struct {
-  double angle, mean_angle, height, front, wall;
+  double eta, depth;     /* rolling plastic moment coefficient; periodic depth, m */
+  uint64_t seed;
+  double t_fill;         /* most simulated time for filling the column, s */
+  double t_check, t_max; /* collapse: angle measured at t_check and at t_max (s after the gate goes) */
+  const char *csv;       /* final profile x,height (NULL: none) */
+} sc_repose_params;
+
+typedef struct {
+  double angle, mean_angle; /* at t_max, degrees */
+  double angle_check;       /* steepest slope at t_check */
+  double height, front, column_height, wall;
   size_t n;
+  int64_t nfloor;
   int settled;
 } sc_repose_result;
 
 /* Angle of repose as examples/angle_of_repose.c (0.05 x 0.05 m column,
- * depth Ly periodic, rough floor, 100 g); profile CSV to csv. */
-static inline int sc_repose(double eta, double Ly, uint64_t seed, const char *csv, sc_repose_result *res) {
-  const double W = 0.05, H = 0.05, Lx = 0.20, g = 981.0;
+ * depth periodic, rough floor, 100 g). */
+static inline int sc_repose(const sc_repose_params *p, sc_repose_result *res) {
+  const double W = 0.05, H = 0.05, Lx = 0.20, g = 981.0, Ly = p->depth;
   double t0 = sc_now();
   granula_ctx *ctx;
   if (granula_ctx_create(NULL, NULL, &ctx)) return 1;
@@ -142,7 +393,7 @@ static inline int sc_repose(double eta, double Ly, uint64_t seed, const char *cs
   int sand, smooth;
   SC_TRY(granula_particles_add_material(ps, &sand));
   SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_ROLLING_BETA, 1.0));
-  SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_ROLLING_ETA, eta));
+  SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_ROLLING_ETA, p->eta));
   SC_TRY(granula_particles_add_material(ps, &smooth));
   SC_TRY(granula_particles_set_material(ps, smooth, GRANULA_MAT_FRICTION, 0.0));
   const double blo[3] = {-0.01, 0, -0.01}, bhi[3] = {Lx + 0.05, Ly, 0.3};
@@ -151,7 +402,7 @@ static inline int sc_repose(double eta, double Ly, uint64_t seed, const char *cs
   const double gv[3] = {0, 0, -g};
   SC_TRY(granula_particles_set_gravity(ps, gv));
   granula_psd *psd;
-  SC_TRY(granula_psd_create_table(ctx, 5, SC_D, SC_P, GRANULA_PSD_BY_MASS, seed, &psd));
+  SC_TRY(granula_psd_create_table(ctx, 5, SC_D, SC_P, GRANULA_PSD_BY_MASS, (int64_t)p->seed, &psd));
   const double flo[2] = {0, 0}, fhi[2] = {W, Ly}, flo2[2] = {W, 0}, fhi2[2] = {Lx, Ly};
   const int fper[2] = {0, 1};
   int64_t nf1, nf2;
@@ -169,7 +420,7 @@ static inline int sc_repose(double eta, double Ly, uint64_t seed, const char *cs
   double *x = malloc(3 * N * sizeof *x), *r = malloc(N * sizeof *r);
   int *m = malloc(N * sizeof *m);
   size_t placed;
-  SC_TRY(granula_pack_random(psd, seed + 1, clo, chi, per, N, 200, 0.0, x, r, &placed, NULL));
+  SC_TRY(granula_pack_random(psd, (int64_t)p->seed + 1, clo, chi, per, N, 200, 0.0, x, r, &placed, NULL));
   for (size_t i = 0; i < placed; i++) m[i] = sand;
   SC_TRY(granula_particles_add(ps, placed, x, NULL, r, m, NULL));
   double M = 0;
@@ -180,48 +431,41 @@ static inline int sc_repose(double eta, double Ly, uint64_t seed, const char *cs
   int settled;
   SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_NORMAL, 0.3));
   SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_TANGENTIAL, 0.3));
-  SC_TRY(granula_scene_deposit(ps, ke, 0.05, 2000, NULL, NULL, NULL, &settled));
+  SC_TRY(granula_scene_deposit(ps, ke, p->t_fill, 2000, NULL, NULL, NULL, &settled));
   SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_NORMAL, 0.0));
   SC_TRY(granula_particles_set_material(ps, sand, GRANULA_MAT_DAMPING_TANGENTIAL, 0.0));
+  int64_t ntot;
+  SC_TRY(granula_particles_count(ps, &ntot));
+  {
+    double *xx = malloc(3 * (size_t)ntot * sizeof *xx), *rr = malloc((size_t)ntot * sizeof *rr), top = 0;
+    SC_TRY(granula_particles_get(ps, GRANULA_P_POSITION, 0, ntot, xx));
+    SC_TRY(granula_particles_get(ps, GRANULA_P_RADIUS, 0, ntot, rr));
+    for (int64_t i = nf1 + nf2; i < ntot; i++) top = fmax(top, xx[3 * i + 2] + rr[i]);
+    res->column_height = top;
+    free(xx), free(rr);
+  }
   SC_TRY(granula_particles_wall_remove(ps, gate));
-  SC_TRY(granula_scene_deposit(ps, ke, 0.12, 5000, NULL, NULL, NULL, &settled));
   enum { NB = 100 };
-  double h[NB];
+  double h[NB], mean;
+  const double ft = 3.6e-3; /* top of the floor layer */
+  SC_TRY(granula_scene_deposit(ps, ke, p->t_check, 5000, NULL, NULL, NULL, &settled));
   SC_TRY(granula_measure_profile(ps, 0, 2, 0.0, Lx, NB, h));
+  sc_profile_angles(h, NB, Lx, ft, &res->angle_check, &mean);
+  if (!settled) SC_TRY(granula_scene_deposit(ps, ke, p->t_max - p->t_check, 5000, NULL, NULL, NULL, &settled));
+  SC_TRY(granula_measure_profile(ps, 0, 2, 0.0, Lx, NB, h));
+  sc_profile_angles(h, NB, Lx, ft, &res->angle, &res->mean_angle);
   double hmax = 0;
-  for (int b = 0; b < NB; b++)
-    if (!isnan(h[b]) && h[b] > hmax) hmax = h[b];
-  double ft = 3.6e-3, sx = 0, sz = 0, sxx = 0, sxz = 0;
-  int nfit = 0;
-  FILE *f = csv ? fopen(csv, "w") : NULL;
+  FILE *f = p->csv ? fopen(p->csv, "w") : NULL;
   if (f) fprintf(f, "x,height\n");
   for (int b = 0; b < NB; b++) {
-    double xb = (b + 0.5) * Lx / NB;
-    if (f) fprintf(f, "%.5f,%.6f\n", xb, h[b]);
-    double rel = (h[b] - ft) / (hmax - ft);
-    if (isnan(h[b]) || rel < 0.2 || rel > 0.8 || xb < 0.02) continue;
-    sx += xb, sz += h[b], sxx += xb * xb, sxz += xb * h[b], nfit++;
+    if (!isnan(h[b]) && h[b] > hmax) hmax = h[b];
+    if (f) fprintf(f, "%.5f,%.6f\n", (b + 0.5) * Lx / NB, h[b]);
   }
   if (f) fclose(f);
-  double slope = nfit > 1 ? (nfit * sxz - sx * sz) / (nfit * sxx - sx * sx) : NAN;
-  double steep = 0; /* steepest 10-bin least-squares slope, 10%..90% of the height */
-  for (int b0 = 0; b0 + 10 <= NB; b0++) {
-    double ax = 0, az = 0, axx = 0, axz = 0;
-    int k = 0;
-    for (int b = b0; b < b0 + 10; b++) {
-      double xb = (b + 0.5) * Lx / NB, rel = (h[b] - ft) / (hmax - ft);
-      if (isnan(h[b]) || rel < 0.1 || rel > 0.9) break;
-      ax += xb, az += h[b], axx += xb * xb, axz += xb * h[b], k++;
-    }
-    if (k < 10) continue;
-    double sl = -(k * axz - ax * az) / (k * axx - ax * ax);
-    if (sl > steep) steep = sl;
-  }
-  res->angle = atan(steep) * SC_DEG;
-  res->mean_angle = -atan(slope) * SC_DEG;
   res->height = hmax;
   SC_TRY(granula_measure_front(ps, 0, 0.01, &res->front));
   res->n = placed;
+  res->nfloor = nf1 + nf2;
   res->settled = settled;
   granula_psd_destroy(psd);
   granula_particles_destroy(ps);
