@@ -725,9 +725,10 @@ GRANULA_API int granula_triaxial_destroy(granula_triaxial *tx);
  * velocity v = G (sigma - sigma_target), with the gain of Itasca PFC's
  * servo, G = alpha A / (kn N_c interval dt), N_c the wall's contact count
  * (at least 1), A its area, 0 < alpha <= 1 the fraction of the stress error
- * removed per update (default 0.5), plus, in shear only, an integral term
- * (0.1 G times the error, accumulated per update; it removes the lag of a
- * purely proportional servo behind a sample that keeps dilating), and |v| capped
+ * removed per update (default 0.5), plus an integral term (0.1 G times
+ * the error in shear, 0.01 G in compression, accumulated per update; it
+ * removes the lag of a purely proportional servo behind a sample that
+ * keeps dilating or creeping), and |v| capped
  * at vmax (m/s; 0 = 1% of the smallest diameter per update).  Defaults:
  * interval 2, alpha 0.5, vmax 0.  N_c is recounted every 25 updates, or
  * at once when a servo wall has no contact or its stress has moved by a

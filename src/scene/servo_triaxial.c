@@ -8,9 +8,8 @@
  * stiffness kn behind the wall.  A proportional servo following a wall
  * that must keep moving (a dilating sample under shear) lags by v / G,
  * which for the thesis's stiff contacts is several times p0; an integral
- * term (gain 0.1 G per update) removes that lag.  The integral term is
- * used in shear only: in isotropic compression the target is static and
- * the integral term kept the sample ringing. */
+ * term (gain 0.1 G per update) removes that lag.  In isotropic
+ * compression the target is static and the integral gain is 0.01 G. */
 #include "scene_internal.h"
 
 #include <string.h>
@@ -27,7 +26,6 @@ struct granula_triaxial {
   double sig[6];    /* wall stresses of the last step, compression positive */
   double kn, alpha, vmax;
   double ki;        /* integral gain per update, in units of G */
-  double eprev[6];  /* stress error of the previous update */
   int64_t interval;
   double dt_u;      /* simulated time of one servo interval (measured) */
   double rate;      /* axial strain rate in shear */
@@ -51,12 +49,6 @@ struct granula_triaxial {
  * no contact or its stress has moved by more than a quarter of its target
  * since the last count (a compressing sample gains contacts fast, and a
  * gain computed from too few contacts would overshoot). */
-#ifndef KI_COMPRESS
-#define KI_COMPRESS 0.01
-#endif
-#ifndef RESET_ON_CROSS
-#define RESET_ON_CROSS 1
-#endif
 #define COUNT_EVERY 25
 
 static const double PI = 3.14159265358979323846;
@@ -215,11 +207,6 @@ static int servo_update(granula_triaxial *t) {
     /* PI: the integral part (10% of the proportional gain per update)
      * learns the steady speed of a dilating or contracting sample, which a
      * pure proportional servo only reaches with a lag error v / G */
-    /* in compression the integral part is reset whenever the error
-     * changes sign (RESET_ON_CROSS): it may learn a creep speed but not
-     * carry the wall through the target into an oscillation */
-    if (!t->shearing && RESET_ON_CROSS && e * t->eprev[w] < 0) t->vint[w] = 0;
-    t->eprev[w] = e;
     t->vint[w] += t->ki * G * e;
     if (vcap > 0) t->vint[w] = t->vint[w] > vcap ? vcap : t->vint[w] < -vcap ? -vcap : t->vint[w];
     double v = t->vint[w] + G * e;
@@ -254,11 +241,14 @@ int granula_triaxial_compress(granula_triaxial *t, double p0, double rel_tol, do
     t->vint[w] = 0;
   }
   t->shearing = 0;
-  /* proportional only: a static target needs no integral term, and with
-   * it (0.1 G per update) the servo kept a compressed 500-grain sample
-   * ringing (kinetic energy 10x the elastic energy of its contacts) for
-   * 150000 steps; without it the same sample came to rest */
-  t->ki = KI_COMPRESS;
+  /* a weak integral term (0.01 G per update, a tenth of the shear's): a
+   * static target needs none, but a loose sample that keeps creeping
+   * under a proportional servo lags by v / G (6% of p0 after 150000 steps
+   * of a 300-grain frictional sample, tests/test_scene.c); with the
+   * shear's 0.1 G the wall was carried past the target and a compressed
+   * 1000-grain sample kept ringing (kinetic energy above the elastic
+   * energy of its contacts) */
+  t->ki = 0.01;
   int ok = 0, st = GRANULA_OK;
   for (int64_t s = 0; s < max_steps; s += t->interval) {
     st = chunk(t);
