@@ -32,6 +32,7 @@
  *     quasi-static bound of GDR MiDi 2004 is about 1e-3; the rate effect
  *     between I = 2e-3 and 5e-3 is reported from the same seed).
  *
+ * `triaxial_validate smoke` exercises the same code at 100 grains.
  * Single run (for the sample-size study, not part of make validate):
  *   triaxial_validate one dense=1 p0=100 n=4000 seed=1 theta=30 eta=0.1 I=2e-3 eps=0.25
  */
@@ -186,6 +187,12 @@ int main(int argc, char **argv) {
   }
   static char csvs[32][512];
   for (int i = 0; i < nj; i++) jobs[i].p.csv = vr_csv_path(csvs[i], sizeof csvs[i], jobs[i].tag);
+  /* `triaxial_validate smoke`: the same runs and report code at 100 grains
+   * and 3% strain (a minute of CPU), to exercise the program; its rows are
+   * not a validation */
+  int smoke = argc > 1 && !strcmp(argv[1], "smoke");
+  if (smoke)
+    for (int i = 0; i < nj; i++) jobs[i].p.n = jobs[i].p.n / 10, jobs[i].p.eps_max = 0.03, jobs[i].p.prep_steps = 20000;
   int nproc = 2;
   if (getenv("GRANULA_VALIDATE_JOBS")) nproc = atoi(getenv("GRANULA_VALIDATE_JOBS"));
   double t0 = vr_now();
@@ -194,7 +201,7 @@ int main(int argc, char **argv) {
   double wall_total = vr_now() - t0;
 
   vr_report rep;
-  vr_open(&rep, "triaxial_validate");
+  vr_open(&rep, smoke ? "triaxial_smoke" : "triaxial_validate");
   char a[128], b[128], c[128], d[128], note[512];
   for (int i = 0; i < nj; i++)
     if (!jobs[i].ok) {
@@ -255,7 +262,7 @@ int main(int argc, char **argv) {
              r->eps_v_min, 100 * r->lat_err, r->prep_converged ? "" : "; preparation stopped at its step limit");
     if (dense) {
       int st = fabs(r->phi_peak - 41.4) <= 5 && r->phi_peak > r->phi_cv ? VR_PASS : VR_FAIL;
-      if (r->n != R0->n) st = VR_INFO;
+      if (j->p.n != J[0].p.n) st = VR_INFO;
       vr_row(&rep, E, FMT(c, "phi_peak, %s", j->label), FMT(a, "%.1f°", r->phi_peak), "41.4°", "—",
              FMT(b, "%+.1f°", r->phi_peak - 41.4), r->wall, st, note);
     } else {
@@ -267,7 +274,7 @@ int main(int argc, char **argv) {
              "interior, point counting; tolerance 0.03");
     }
     int stc = fabs(r->phi_cv - 32.6) <= 4 ? VR_PASS : VR_FAIL;
-    if (r->n != R0->n) stc = VR_INFO;
+    if (j->p.n != J[0].p.n) stc = VR_INFO;
     vr_row(&rep, E, FMT(c, "phi_cv, %s", j->label), FMT(a, "%.1f°", r->phi_cv), "32.6°", "—",
            FMT(b, "%+.1f°", r->phi_cv - 32.6), r->wall, stc, dense ? "tolerance ±4°" : note);
     vr_row(&rep, E, FMT(c, "lateral stress error, %s", j->label), FMT(a, "%.1f%%", 100 * r->lat_err), "—", "—", "—",
@@ -347,7 +354,7 @@ int main(int argc, char **argv) {
     }
     vr_plot(&rep, ES, "triax_theta",
             "phi_peak and phi_cv against the inter-particle friction angle theta (eta = 0.1), ours and Table 4-2; "
-            "right: q/p0 and volumetric strain of the sweep runs (thesis Fig. 4-8)");
+            "right: q/p0 against axial strain of the sweep runs (thesis Fig. 4-8a)");
   }
   /* eta sweep: eta = 0.1 is the theta = 30 run */
   const job *ej[4] = {&J[jeta], &J[jsweep + 3], &J[jeta + 1], &J[jeta + 2]};
@@ -388,7 +395,7 @@ int main(int argc, char **argv) {
     }
     vr_plot(&rep, ES, "triax_eta",
             "phi_peak and phi_cv against the rolling plastic moment coefficient eta (theta = 30°), ours and Table 4-3; "
-            "right: q/p0 and volumetric strain of the sweep runs (thesis Fig. 4-9)");
+            "right: q/p0 against axial strain of the sweep runs (thesis Fig. 4-9a)");
   }
   /* rate effect: the theta = 30 sweep run is the seed-1 main run at 2.5x the rate */
   if (J[0].ok && J[jsweep + 3].ok) {

@@ -1,6 +1,6 @@
 # Triaxial sweep in theta (tests/validate/triaxial_validate.c): peak and
 # constant-volume friction angles, ours and the thesis's Table 4-2; right:
-# q/p0 (p0 = 100 kPa) and volumetric strain of the sweep runs.
+# q/p0 (p0 = 100 kPa) of the sweep runs.
 if (strstrt(GPVAL_TERMINALS, "pngcairo") > 0) { set terminal pngcairo size 900,420 noenhanced font ",10" } else { set terminal png size 900,420 noenhanced }
 set output png
 set datafile separator ","
