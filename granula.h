@@ -829,14 +829,11 @@ GRANULA_API int granula_measure_stress(const granula_particles *ps, const double
 GRANULA_API int granula_principal_values(granula_ctx *ctx, const double s[9], double values[3], double *vectors);
 
 /* Porosity 1 - V_solid / V_box of the box [lo, hi] holding n spheres
- * (centres pos[3n], radii radius[n]).  Each sphere's volume inside the box
- * is its volume minus the exact spherical caps cut off by each face
- * (V_cap = pi h^2 (3r - h) / 3); the volume beyond two faces at once (near
- * an edge or corner of the box) is counted twice and is the only error.
- * It is bounded per sphere and the bound on the porosity error is written
- * to *error_bound (may be NULL): the true porosity lies in
- * [*porosity - *error_bound, *porosity].  Every box side must be at least
- * the largest diameter of a sphere that touches the box. */
+ * (centres pos[3n], radii radius[n] > 0): each sphere's volume inside the
+ * box is the exact closed-form sphere-box intersection (the same as the
+ * coupler's overlap porosity; exact to rounding, any box size).
+ * *error_bound (may be NULL) is set to 0: kept for ABI compatibility with
+ * 0.1.0, whose face-cap estimate reported a bound there. */
 GRANULA_API int granula_porosity_spheres(granula_ctx *ctx, size_t n, const double *pos, const double *radius,
                                          const double lo[3], const double hi[3], double *porosity,
                                          double *error_bound);

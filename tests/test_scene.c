@@ -426,9 +426,8 @@ END_TEST
 /* Lattice spheres (simple cubic: touching spheres, radius a/2; FCC:
  * touching along face diagonals) in a box of whole unit cells at any
  * offset have the porosity of the lattice exactly: 1 - pi/6 (SC) and
- * 1 - pi/(3 sqrt 2) (FCC).  The estimate must bracket it within its own
- * bound, and the bound must be small when the box is much larger than a
- * particle. */
+ * 1 - pi/(3 sqrt 2) (FCC); the closed-form overlap gives it to rounding,
+ * down to a box of one unit cell. */
 static void lattice_case(granula_ctx *c, int fcc, const double off[3], int cells, double *err, double *bound) {
   double a = 1e-3, r = fcc ? a / (2 * sqrt(2.0)) : a / 2;
   const double basis_sc[1][3] = {{0, 0, 0}};
@@ -462,32 +461,22 @@ static void lattice_case(granula_ctx *c, int fcc, const double off[3], int cells
 START_TEST(porosity_lattices) {
   granula_ctx *c = gr_ctx();
   double err, bound;
-  /* faces through no sphere: exact, bound 0 */
-  const double o0[3] = {0.5, 0.5, 0.5};
-  lattice_case(c, 0, o0, 6, &err, &bound);
-  ck_assert_msg(fabs(err) < 1e-12 && bound == 0, "SC cell-aligned err %g bound %g", err, bound);
-  /* x faces through sphere centres: exact caps (half spheres), no edge */
-  const double o1[3] = {0.0, 0.5, 0.5};
-  lattice_case(c, 0, o1, 6, &err, &bound);
-  ck_assert_msg(fabs(err) < 1e-12 && bound == 0, "SC half-cut err %g bound %g", err, bound);
-  /* generic offsets: edges cut; true value within [est - bound, est] */
-  const double offs[3][3] = {{0.13, 0.41, 0.77}, {0.0, 0.0, 0.0}, {0.25, 0.6, 0.05}};
+  /* any offset, any box size: exact to rounding (closed-form overlap) */
+  const double offs[5][3] = {{0.5, 0.5, 0.5}, {0.0, 0.5, 0.5}, {0.13, 0.41, 0.77}, {0.0, 0.0, 0.0}, {0.25, 0.6, 0.05}};
   for (int fcc = 0; fcc < 2; fcc++)
-    for (int t = 0; t < 3; t++) {
-      lattice_case(c, fcc, offs[t], 8, &err, &bound);
-      ck_assert_msg(err >= -1e-12 && err <= bound + 1e-12, "lattice %d off %d: err %g bound %g", fcc, t, err, bound);
-      double err16, bound16;
-      lattice_case(c, fcc, offs[t], 16, &err16, &bound16);
-      ck_assert_msg(err16 >= -1e-12 && err16 <= bound16 + 1e-12, "16 cells: err %g bound %g", err16, bound16);
-      /* the edge terms scale as (d / L)^2: doubling L divides them by 4
-       * (to 10%), and at L = 8 d (SC) / 5.7 d (FCC) they stay below 0.06 */
-      fprintf(stderr, "porosity lattice %s off %d: L=8a err %.3g bound %.3g; L=16a err %.3g bound %.3g\n",
-              fcc ? "FCC" : "SC", t, err, bound, err16, bound16);
-      ck_assert_msg(bound < 0.06, "bound %g", bound);
-      ck_assert(bound16 < 0.3 * bound + 1e-15);
-    }
-  /* a sphere thicker than the box is refused */
+    for (int t = 0; t < 5; t++)
+      for (int cells = 1; cells <= 8; cells *= 2) {
+        lattice_case(c, fcc, offs[t], cells, &err, &bound);
+        /* 1e-12: the sum of up to ~6000 overlap volumes, each exact to ~1e-15 relative */
+        ck_assert_msg(fabs(err) < 1e-12 && bound == 0, "lattice %d off %d cells %d: err %g bound %g", fcc, t, cells,
+                      err, bound);
+      }
+  /* a sphere thicker than the box: the slab |x| <= 1/2 of the unit ball,
+   * pi (1 - 1/12), in a 1 x 10 x 10 box */
   double x[3] = {0, 0, 0}, r = 1.0, lo[3] = {-0.5, -5, -5}, hi[3] = {0.5, 5, 5}, n;
+  GR_OK(c, granula_porosity_spheres(c, 1, x, &r, lo, hi, &n, NULL));
+  ck_assert_msg(fabs(n - (1 - PI * 11.0 / 12.0 / 100.0)) < 1e-14, "slab porosity %.17g", n);
+  r = -1;
   ck_assert_int_eq(granula_porosity_spheres(c, 1, x, &r, lo, hi, &n, NULL), GRANULA_E_INVALID);
   ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
 }
