@@ -578,6 +578,39 @@ GRANULA_API int granula_coupler_step(granula_coupler *c, int64_t ncfd_steps);
 /* A diagnostic GRANULA_CDIAG_* of the last exchange into out. */
 GRANULA_API int granula_coupler_diagnostics(const granula_coupler *c, int quantity, double *out);
 
+/* -- Excess pore pressure (measure_pore.c) ---------------------------
+ * The grid's pressure includes its hydrostatic part (gravity is a body
+ * force in the fluid momentum, granula_grid_set_gravity), so the excess
+ * pore pressure of the thesis (Zhao thesis Ch. 6.2.2, 7.5.4, 7.6.2.4) is
+ *   u_e(x) = p(x) - p_h(x),   p_h(x) = p_datum + rho_f g . (x - datum),
+ * with rho_f and g the grid's own fluid density and gravity (an open top at
+ * z_top with GRANULA_BC_PRESSURE value p_top: datum (any x, y, z_top),
+ * p_datum = p_top).  The thesis normalises u_e by the initial effective
+ * stress at the base of a column of height H_i and porosity n,
+ * p0 = (1 - n)(rho_s - rho_f) g H_i (Ch. 7.5.4).  The effective stress is
+ * the contact (Love-Weber) stress of the particles: granula_measure_stress. */
+
+/* Excess pressure of every cell (ncells doubles, x fastest, as
+ * granula_grid_get) into excess.  datum: 3 finite doubles; p_datum finite.
+ * Copies; allocates nothing. */
+GRANULA_API int granula_excess_pressure_field(const granula_grid *g, const double datum[3], double p_datum,
+                                              double *excess);
+/* Statistics of the excess pressure over the cells whose centres lie in
+ * [lo, hi) and whose porosity (the value the coupler last set) is at most
+ * max_porosity (pass 1 for all cells; e.g. 0.9 keeps cells holding grains):
+ * out[GRANULA_PORE_MIN], [GRANULA_PORE_MAX], [GRANULA_PORE_MEAN] (Pa;
+ * volume mean; all three 0 if no cell qualifies) and [GRANULA_PORE_CELLS]
+ * (their number, as a double).  A probe at the base of a column is the
+ * bottom row of cells under it. */
+#define GRANULA_PORE_MIN 0
+#define GRANULA_PORE_MAX 1
+#define GRANULA_PORE_MEAN 2
+#define GRANULA_PORE_CELLS 3
+#define GRANULA_PORE_COUNT 4
+GRANULA_API int granula_measure_excess_pressure(const granula_grid *g, const double datum[3], double p_datum,
+                                                const double lo[3], const double hi[3], double max_porosity,
+                                                double out[GRANULA_PORE_COUNT]);
+
 /* ---- coupler: end ---- */
 
 /* ---- scene: begin ---- */

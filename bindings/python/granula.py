@@ -159,6 +159,11 @@ CDIAG_TIME = 9
 CDIAG_MIN_RESPONSE_TIME = 10
 CDIAG_TIMING = 11
 CDIAG_PENDING_MOMENTUM = 12
+PORE_MIN = 0
+PORE_MAX = 1
+PORE_MEAN = 2
+PORE_CELLS = 3
+PORE_COUNT = 4
 PSD_BY_NUMBER = 1
 PSD_BY_MASS = 2
 TX_SXX = 0
@@ -261,6 +266,8 @@ _PROTOTYPES = {
     'granula_coupler_update': ('int', ('h', )),
     'granula_coupler_step': ('int', ('h', 'int64', )),
     'granula_coupler_diagnostics': ('int', ('h', 'int', 'double*', )),
+    'granula_excess_pressure_field': ('int', ('h', 'double*', 'double', 'double*', )),
+    'granula_measure_excess_pressure': ('int', ('h', 'double*', 'double', 'double*', 'double*', 'double', 'double*', )),
     'granula_psd_create_table': ('int', ('h', 'size', 'double*', 'double*', 'int', 'int64', 'hp', )),
     'granula_psd_create_uniform': ('int', ('h', 'double', 'double', 'int64', 'hp', )),
     'granula_psd_destroy': ('int', ('h', )),

@@ -1,0 +1,467 @@
+/* Shared set-up of the submerged column collapses of Zhao thesis Ch. 7
+ * (SS1/SS2 small scale, LS1/LS2 coarse-grained large scale, Appendix C) and
+ * of their dry counterparts, for `make validate` (tests/validate/submerged_*.c)
+ * and the reduced check in `make check` (tests/test_submerged.c).  The
+ * readable version is examples/submerged_collapse.c.
+ *
+ * One plane-strain column (y periodic, a slice a few grains thick) of width
+ * L0 and height H0 = a L0 between a frictionless back wall (x = 0) and a
+ * gate (x = L0) on a rough floor of fixed grains (the largest 15% of the size range), prepared either
+ *   dense: random loose insertion, gravity deposition with a little contact
+ *          damping, grains above H0 removed, re-settled (as Ch. 5 and 7.6 (ii));
+ *   loose: the target porosity (0.49 for LS1) reached without gravity by
+ *          random insertion at reduced radii followed by a slow inflation to
+ *          the drawn radii between the walls and a lid (few contacts, as the
+ *          thesis's generated loose prism, Ch. 7.6 (i));
+ * then (fluid != 0) immersed in a fluid filling a grid with an open top, slip
+ * walls at x = 0 and x = xmax and a no-slip floor (Ch. 7.1), and released by
+ * removing the gate.  Every sample records the runout, the excess pore
+ * pressure (granula_measure_excess_pressure) in the bottom row of cells under
+ * the initial column and over all cells holding grains, the effective
+ * (contact) stress at the base, and the kinetic energy.
+ */
+#ifndef SUBMERGED_COMMON_H
+#define SUBMERGED_COMMON_H
+
+#include "granula.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#define SM_PI 3.14159265358979323846
+#define SM_TRY(call)                                                                       \
+  do {                                                                                     \
+    int st_ = (call);                                                                      \
+    if (st_) {                                                                             \
+      char m_[512];                                                                        \
+      granula_ctx_last_error(ctx, m_, sizeof m_);                                          \
+      fprintf(stderr, "%s:%d %s: %s (%s)\n", __FILE__, __LINE__, #call, granula_status_name(st_), m_); \
+      goto fail;                                                                           \
+    }                                                                                      \
+  } while (0)
+
+typedef struct {
+  const char *name;
+  /* grains */
+  int psd_table;        /* 1: the thesis's sand curve (Fig. 4-1, by mass) scaled by dscale; 0: uniform [dmin, dmax] */
+  double dscale, dmin, dmax;
+  double rho_s, kn, ks, theta_deg, beta, eta;
+  double g;             /* |gravity|, m/s^2 */
+  double L0, a;         /* column width and aspect ratio H0 / L0 */
+  int ny_pitch;         /* slice width W = ny_pitch * dmax */
+  double xmax_factor;   /* box length xmax = L0 * xmax_factor */
+  int loose;            /* 1: inflation to porosity n_loose without gravity; 0: deposition */
+  int dense_from_loose; /* deposition (loose = 0) starting from an inflated loose prism of 1.45 H0 instead of
+                           an insertion at solid fraction 0.3 (soft contacts: a long free fall would overlap) */
+  double n_loose;
+  uint64_t seed;
+  double dt;            /* DEM step, s */
+  double dt_prep;       /* DEM step of the (damped) preparation, s (0: dt) */
+  /* fluid (ignored if fluid == 0) */
+  int fluid;
+  double rho_f, mu, cg;  /* density, viscosity, coarse-graining factor alpha */
+  int substeps;          /* DEM steps per fluid step */
+  int cells_y;           /* cells across the slice (cubic cells of h = W / cells_y) */
+  double depth_factor;   /* water surface at z_top = depth_factor * H0 */
+  double smoothing;      /* porosity smoothing length / h */
+  /* run */
+  double T_min, T_max;   /* in units of sqrt(H0 / g): stop after T_min when E_k < 1% of its peak, or at T_max */
+  double T_sample;       /* sampling interval, same units */
+  const char *csv;       /* time series (may be NULL) */
+  int verbose;
+} sm_params;
+
+typedef struct {
+  int ok;
+  int64_t ngrains, nfloor, ncells[3];
+  double W, H0, n0, p0, h;
+  double runout, height;   /* (L_f - L0)/L0 and H_f/L0 at the end */
+  double t_end, T_end;
+  double base_max, base_min;  /* extremes over time of the base-probe excess pressure / p0 (cell max / min) */
+  double mass_max, mass_min;  /* the same over all cells with porosity <= 0.9 */
+  double sig_base0, sig_base_max; /* effective sigma_zz at the base / p0: at release, largest later */
+  double wall, wall_prep;
+  double timing[3]; /* coupler wall split DEM / fluid / coupling, s */
+  double cour_max, resp_ratio; /* largest fluid Courant number, exchange interval / min response time */
+  double re_micro, eps_char, S, tv_scale; /* dimensionless groups of Ch. 7.3 */
+  int settled;
+} sm_result;
+
+static inline double sm_now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The thesis's sand (Fig. 4-1, by mass, D10 = 2 mm), diameters times dscale / 2 mm. */
+static const double SM_D[5] = {1.8e-3, 2.0e-3, 2.4e-3, 3.0e-3, 3.6e-3}, SM_P[5] = {0, 10, 50, 85, 100};
+
+static inline int sm_make_psd(granula_ctx *ctx, const sm_params *P, double scale, uint64_t seed, granula_psd **psd) {
+  if (P->psd_table) {
+    double d[5];
+    for (int i = 0; i < 5; i++) d[i] = SM_D[i] * P->dscale / 2e-3 * scale;
+    return granula_psd_create_table(ctx, 5, d, SM_P, GRANULA_PSD_BY_MASS, (int64_t)seed, psd);
+  }
+  return granula_psd_create_uniform(ctx, P->dmin * scale, P->dmax * scale, (int64_t)seed, psd);
+}
+
+/* Surface height: largest contact point above z_base over [x0, x1) (thesis Ch. 5.3.1). */
+static inline int sm_height(granula_particles *ps, double x0, double x1, double dbin, double z_base, double *hmax) {
+  enum { NB = 512 };
+  double hb[NB];
+  size_t nb = (size_t)ceil((x1 - x0) / dbin);
+  if (nb < 1) nb = 1;
+  if (nb > NB) nb = NB;
+  int st = granula_measure_profile(ps, 0, 2, x0, x1, nb, hb);
+  if (st) return st;
+  double m = 0;
+  for (size_t b = 0; b < nb; b++)
+    if (hb[b] == hb[b] && hb[b] - z_base > m) m = hb[b] - z_base;
+  *hmax = m;
+  return 0;
+}
+
+/* remove the free grains whose top is above zb + H0 */
+static inline int sm_trim(granula_particles *ps, double zb, double H0) {
+  int64_t n;
+  int st = granula_particles_count(ps, &n);
+  if (st) return st;
+  double *pos = malloc(sizeof(double) * 3 * (size_t)n), *rad = malloc(sizeof(double) * (size_t)n);
+  double *fix = malloc(sizeof(double) * (size_t)n);
+  int64_t *ids = malloc(sizeof(int64_t) * (size_t)n);
+  if (!pos || !rad || !fix || !ids) st = GRANULA_E_NOMEM;
+  if (!st) st = granula_particles_get(ps, GRANULA_P_POSITION, 0, n, pos);
+  if (!st) st = granula_particles_get(ps, GRANULA_P_RADIUS, 0, n, rad);
+  if (!st) st = granula_particles_get(ps, GRANULA_P_FIXED, 0, n, fix);
+  if (!st) st = granula_particles_get_ids(ps, 0, n, ids);
+  size_t nrem = 0;
+  if (!st)
+    for (int64_t i = 0; i < n; i++)
+      if (fix[i] == 0 && pos[3 * i + 2] + rad[i] - zb > H0) ids[nrem++] = ids[i];
+  if (!st && nrem) st = granula_particles_remove(ps, nrem, ids);
+  free(pos), free(rad), free(fix), free(ids);
+  return st;
+}
+
+static inline int sm_run(const sm_params *P, sm_result *R) {
+  memset(R, 0, sizeof *R);
+  double t_start = sm_now();
+  granula_ctx *ctx = NULL;
+  granula_particles *ps = NULL;
+  granula_grid *grid = NULL;
+  granula_coupler *cp = NULL;
+  granula_psd *psd = NULL, *psd_small = NULL, *psd_floor = NULL;
+  double *pos = NULL, *rad = NULL, *fix = NULL;
+  int *mats = NULL;
+  int64_t *ids = NULL;
+  FILE *csv = NULL;
+  int rc = 1;
+  if (granula_ctx_create(NULL, NULL, &ctx)) return 1;
+  SM_TRY(granula_ctx_set_threads(ctx, 1));
+  SM_TRY(sm_make_psd(ctx, P, 1.0, P->seed, &psd));
+  double dlo, dhi, vmean;
+  SM_TRY(granula_psd_range(psd, &dlo, &dhi));
+  SM_TRY(granula_psd_mean_volume(psd, &vmean));
+  const double L0 = P->L0, H0 = P->a * L0, W = P->ny_pitch * dhi, G = P->g;
+  const double tau = sqrt(H0 / G);
+  const double h = W / (P->cells_y > 0 ? P->cells_y : 1);
+  const int64_t nx = (int64_t)ceil(P->xmax_factor * L0 / h);
+  const double xmax = (double)nx * h;
+  const int64_t nz = (int64_t)ceil(P->depth_factor * H0 / h);
+  const double ztop = (double)nz * h;
+  const double d10 = P->psd_table ? P->dscale : P->dmin;
+  R->W = W, R->H0 = H0, R->h = h;
+
+  SM_TRY(granula_particles_create(ctx, &ps));
+  {
+    const double lo[3] = {-0.2 * L0, 0, -0.2 * L0}, hi[3] = {xmax, W, fmax(ztop, 2.4 * H0) + 2 * dhi};
+    const int per[3] = {0, 1, 0};
+    SM_TRY(granula_particles_set_box(ps, lo, hi, per));
+  }
+  const double g3[3] = {0, 0, -G}, g0[3] = {0, 0, 0};
+  const double dtp = P->dt_prep > 0 ? P->dt_prep : P->dt;
+  SM_TRY(granula_particles_set_timestep(ps, dtp));
+  int grain, smooth;
+  SM_TRY(granula_particles_add_material(ps, &grain));
+  SM_TRY(granula_particles_add_material(ps, &smooth));
+  for (int k = 0; k < 2; k++) {
+    int m = k ? smooth : grain;
+    SM_TRY(granula_particles_set_material(ps, m, GRANULA_MAT_DENSITY, P->rho_s));
+    SM_TRY(granula_particles_set_material(ps, m, GRANULA_MAT_KN, P->kn));
+    SM_TRY(granula_particles_set_material(ps, m, GRANULA_MAT_KS, P->ks));
+    SM_TRY(granula_particles_set_material(ps, m, GRANULA_MAT_FRICTION, k ? 0.0 : tan(P->theta_deg * SM_PI / 180)));
+    SM_TRY(granula_particles_set_material(ps, m, GRANULA_MAT_ROLLING_BETA, k ? 0.0 : P->beta));
+    SM_TRY(granula_particles_set_material(ps, m, GRANULA_MAT_ROLLING_ETA, k ? 0.0 : P->eta));
+  }
+  if (P->fluid && P->cg > 1) SM_TRY(granula_particles_set_material(ps, grain, GRANULA_MAT_CG_FACTOR, P->cg));
+  int w_floor, w_back, w_gate, w_lid = -1;
+  {
+    const double o[3] = {0, 0, 0}, ez[3] = {0, 0, 1}, ex[3] = {1, 0, 0}, pg[3] = {L0, 0, 0}, mx[3] = {-1, 0, 0};
+    SM_TRY(granula_particles_add_wall(ps, o, ez, smooth, &w_floor));
+    SM_TRY(granula_particles_add_wall(ps, o, ex, smooth, &w_back));
+    SM_TRY(granula_particles_add_wall(ps, pg, mx, smooth, &w_gate));
+  }
+  (void)w_floor, (void)w_back;
+  /* rough floor in two pieces, so that no grain straddles the gate (a fixed grain never feels a
+   * wall).  All of it exists before the fluid does: a grain appearing in a cell later would
+   * change its porosity within one fluid step and expel the water at ~h/dt_f. */
+  int64_t nfl, nf2;
+  /* floor grains from the top of the size range, D in [0.85, 1] dmax: the holes of the lattice
+   * then stop the smallest grains (a grain wedged between the floor grains and the plane under
+   * them would carry a column's weight on one contact) */
+  SM_TRY(granula_psd_create_uniform(ctx, 0.85 * dhi, dhi, (int64_t)P->seed + 2, &psd_floor));
+  {
+    const double flo[2] = {0, 0}, fhi[2] = {L0, W}, flo2[2] = {L0, 0}, fhi2[2] = {xmax, W};
+    const int fper[2] = {0, 1};
+    SM_TRY(granula_scene_add_floor(ps, psd_floor, flo, fhi, fper, 0.0, grain, NULL, &nfl));
+    SM_TRY(granula_scene_add_floor(ps, psd_floor, flo2, fhi2, fper, 0.0, grain, NULL, &nf2));
+    nfl += nf2;
+  }
+  int64_t n;
+  SM_TRY(granula_particles_count(ps, &n));
+  rad = malloc(sizeof(double) * (size_t)n);
+  if (!rad) goto fail;
+  SM_TRY(granula_particles_get(ps, GRANULA_P_RADIUS, 0, n, rad));
+  double zb = 0;
+  for (int64_t i = 0; i < n; i++) zb += 2 * rad[i] / (double)n; /* mean top of the floor grains */
+  free(rad);
+  rad = NULL;
+
+  const int64_t check = (int64_t)fmax(1.0, round(0.05 * tau / dtp));
+  const double damp = 0.3;
+  SM_TRY(granula_particles_set_material(ps, grain, GRANULA_MAT_DAMPING_NORMAL, damp));
+  SM_TRY(granula_particles_set_material(ps, grain, GRANULA_MAT_DAMPING_TANGENTIAL, damp));
+  size_t placed = 0;
+  double M = 0;
+  int settled = 1;
+  if (!P->loose && !P->dense_from_loose) {
+    /* dense: insertion at solid fraction ~0.3, deposition, trim, re-settle */
+    size_t N = (size_t)(0.62 * L0 * H0 * W / vmean);
+    const double lo[3] = {0, 0, zb + 1e-3 * dlo}, hi[3] = {L0, W, zb + H0 * 0.62 / 0.30};
+    const int per[3] = {0, 1, 0};
+    pos = malloc(sizeof(double) * 3 * N), rad = malloc(sizeof(double) * N), mats = malloc(sizeof(int) * N);
+    if (!pos || !rad || !mats) goto fail;
+    SM_TRY(granula_pack_random(psd, (int64_t)P->seed + 1, lo, hi, per, N, 200, 0.0, pos, rad, &placed, NULL));
+    for (size_t i = 0; i < placed; i++) mats[i] = grain;
+    SM_TRY(granula_particles_add(ps, placed, pos, NULL, rad, mats, NULL));
+    SM_TRY(granula_particles_set_gravity(ps, g3));
+    for (size_t i = 0; i < placed; i++) M += P->rho_s * 4.0 / 3.0 * SM_PI * rad[i] * rad[i] * rad[i];
+    SM_TRY(granula_scene_deposit(ps, 1e-5 * M * G * H0, 6 * tau, check, NULL, NULL, NULL, &settled));
+    SM_TRY(sm_trim(ps, zb, H0));
+    SM_TRY(granula_scene_deposit(ps, 1e-5 * M * G * H0, 1.5 * tau, check, NULL, NULL, NULL, &settled));
+    R->settled = settled;
+  } else {
+    /* loose: insertion at radii s r inside [0, L0] x W x [zb, zb + H0], then inflation to r
+     * between the walls, the floor and a lid, without gravity */
+    const double s = 0.8, Hp = P->loose ? H0 : 1.45 * H0;
+    size_t N = (size_t)((1 - P->n_loose) * L0 * Hp * W / vmean);
+    SM_TRY(sm_make_psd(ctx, P, s, P->seed, &psd_small));
+    const double lo[3] = {0, 0, zb}, hi[3] = {L0, W, zb + Hp};
+    const int per[3] = {0, 1, 0};
+    pos = malloc(sizeof(double) * 3 * N), rad = malloc(sizeof(double) * N), mats = malloc(sizeof(int) * N);
+    if (!pos || !rad || !mats) goto fail;
+    SM_TRY(granula_pack_random(psd_small, (int64_t)P->seed + 1, lo, hi, per, N, 2000, 0.0, pos, rad, &placed,
+                               NULL));
+    if (placed < N && P->verbose) fprintf(stderr, "%s: loose insertion placed %zu of %zu\n", P->name, placed, N);
+    for (size_t i = 0; i < placed; i++) mats[i] = grain;
+    SM_TRY(granula_particles_add(ps, placed, pos, NULL, rad, mats, NULL));
+    const double pl[3] = {0, 0, zb + Hp}, mz[3] = {0, 0, -1};
+    SM_TRY(granula_particles_add_wall(ps, pl, mz, smooth, &w_lid));
+    SM_TRY(granula_particles_set_gravity(ps, g0));
+    SM_TRY(granula_particles_count(ps, &n));
+    free(rad);
+    rad = malloc(sizeof(double) * (size_t)n), fix = malloc(sizeof(double) * (size_t)n);
+    if (!rad || !fix) goto fail;
+    SM_TRY(granula_particles_get(ps, GRANULA_P_FIXED, 0, n, fix));
+    const int K = 20;
+    const int64_t relax = (int64_t)ceil(3.0 * sqrt(P->rho_s * vmean / P->kn) / dtp); /* ~3 contact times */
+    for (int k = 1; k <= K + 5; k++) {
+      if (k <= K) {
+        double f = (s + (1 - s) * k / K) / (s + (1 - s) * (k - 1) / K);
+        SM_TRY(granula_particles_get(ps, GRANULA_P_RADIUS, 0, n, rad));
+        for (int64_t i = 0; i < n; i++)
+          if (fix[i] == 0) rad[i] *= f;
+        SM_TRY(granula_particles_set(ps, GRANULA_P_RADIUS, 0, n, rad));
+      }
+      SM_TRY(granula_particles_step(ps, 10 * relax));
+    }
+    /* at rest, lid removed */
+    pos = realloc(pos, sizeof(double) * 3 * (size_t)n);
+    if (!pos) goto fail;
+    memset(pos, 0, sizeof(double) * 3 * (size_t)n);
+    SM_TRY(granula_particles_set(ps, GRANULA_P_VELOCITY, 0, n, pos));
+    SM_TRY(granula_particles_set(ps, GRANULA_P_OMEGA, 0, n, pos));
+    SM_TRY(granula_particles_wall_remove(ps, w_lid));
+    R->settled = 1;
+    if (!P->loose) { /* dense from the loose prism: deposition under gravity, trim, re-settle */
+      /* under the buoyant weight (the deposition happens under water), which also halves the
+       * overlaps of these soft contacts ([eps] ~ 0.1) */
+      const double gb[3] = {0, 0, -G * (P->rho_s - P->rho_f) / P->rho_s};
+      M = P->rho_s * (1 - P->n_loose) * L0 * Hp * W;
+      /* gravity ramped up as (k/8)^2 over 8 x 1.5 tau: the top of a loose prism falling freely
+       * onto the compacted base would reach overlaps beyond half a radius */
+      for (int k = 1; k <= 8; k++) {
+        const double gk[3] = {0, 0, gb[2] * (k * k) / 64.0};
+        SM_TRY(granula_particles_set_gravity(ps, gk));
+        SM_TRY(granula_particles_step(ps, (int64_t)ceil(1.5 * tau / dtp)));
+      }
+      SM_TRY(granula_particles_set_gravity(ps, gb));
+      SM_TRY(granula_scene_deposit(ps, 1e-5 * M * G * H0, 8 * tau, check, NULL, NULL, NULL, &settled));
+      SM_TRY(sm_trim(ps, zb, H0));
+      SM_TRY(granula_scene_deposit(ps, 1e-5 * M * G * H0, 2 * tau, check, NULL, NULL, NULL, &settled));
+      R->settled = settled;
+    }
+  }
+  SM_TRY(granula_particles_set_timestep(ps, P->dt));
+  SM_TRY(granula_particles_count(ps, &n));
+  R->nfloor = nfl;
+  R->ngrains = n - nfl;
+  {
+    const double blo[3] = {0.1 * L0, 0, zb + 0.1 * H0}, bhi[3] = {0.9 * L0, W, zb + 0.9 * H0};
+    SM_TRY(granula_measure_porosity(ps, blo, bhi, &R->n0, NULL));
+  }
+  const double rho_f = P->fluid ? P->rho_f : 0.0;
+  R->p0 = (1 - R->n0) * (P->rho_s - rho_f) * G * H0;
+  R->S = H0 / d10;
+  R->eps_char = (1 - R->n0) * (P->rho_s - rho_f) * G * H0 * d10 / P->kn;
+  if (P->fluid)
+    R->re_micro = sqrt(P->rho_f * G * (P->rho_s - P->rho_f) / 18) * pow(d10 / fmax(1.0, P->cg), 1.5) / P->mu;
+  const double datum[3] = {0, 0, ztop};
+  int64_t substeps = P->fluid ? P->substeps : 1;
+
+  /* immersion */
+  if (P->fluid) {
+    const int64_t nc[3] = {nx, P->cells_y, nz};
+    const double glo[3] = {0, 0, 0}, ghi[3] = {xmax, W, ztop}, zero[3] = {0, 0, 0};
+    R->ncells[0] = nx, R->ncells[1] = P->cells_y, R->ncells[2] = nz;
+    SM_TRY(granula_grid_create(ctx, nc, glo, ghi, &grid));
+    SM_TRY(granula_grid_set_fluid(grid, P->rho_f, P->mu));
+    SM_TRY(granula_grid_set_gravity(grid, g3));
+    SM_TRY(granula_grid_set_bc(grid, 0, GRANULA_BC_SLIP, NULL));
+    SM_TRY(granula_grid_set_bc(grid, 1, GRANULA_BC_SLIP, NULL));
+    SM_TRY(granula_grid_set_bc(grid, 2, GRANULA_BC_PERIODIC, NULL));
+    SM_TRY(granula_grid_set_bc(grid, 3, GRANULA_BC_PERIODIC, NULL));
+    SM_TRY(granula_grid_set_bc(grid, 4, GRANULA_BC_NOSLIP, zero));
+    SM_TRY(granula_grid_set_bc(grid, 5, GRANULA_BC_PRESSURE, zero));
+    { /* start from the hydrostatic pressure, so that the first exchange already has the buoyancy */
+      double *ph = malloc(sizeof(double) * (size_t)(nx * P->cells_y * nz));
+      if (!ph) goto fail;
+      for (int64_t k = 0, m = 0; k < nz; k++)
+        for (int64_t c = 0; c < nx * P->cells_y; c++, m++) ph[m] = P->rho_f * G * (ztop - ((double)k + 0.5) * h);
+      int st = granula_grid_set(grid, GRANULA_G_PRESSURE, ph);
+      free(ph);
+      SM_TRY(st);
+    }
+    SM_TRY(granula_coupler_create(ctx, ps, grid, &cp));
+    const int cper[3] = {0, 1, 0};
+    SM_TRY(granula_coupler_set_periodic(cp, cper));
+    SM_TRY(granula_coupler_set_fluid(cp, P->rho_f, P->mu));
+    SM_TRY(granula_coupler_set_substeps(cp, P->substeps));
+    SM_TRY(granula_coupler_set_porosity(cp, GRANULA_POROSITY_OVERLAP, P->smoothing * h, 0.05));
+    if (!P->loose) { /* buoyancy unloads the contacts a little: let the column and the fluid settle */
+      int64_t nex = (int64_t)ceil(0.3 * tau / (P->dt * P->substeps));
+      if (getenv("SM_DEBUG"))
+        for (int q = 0; q < 10; q++) {
+          double pm[4], ke, cr;
+          const double alo[3] = {0, 0, 0}, ahi[3] = {xmax, W, ztop};
+          SM_TRY(granula_coupler_step(cp, 1));
+          SM_TRY(granula_measure_excess_pressure(grid, datum, 0.0, alo, ahi, 1.0, pm));
+          SM_TRY(granula_particles_measure(ps, GRANULA_M_KINETIC_TRANSLATIONAL, &ke));
+          SM_TRY(granula_coupler_diagnostics(cp, GRANULA_CDIAG_COURANT, &cr));
+          fprintf(stderr, "debug exchange %d: excess [%g, %g] Pa, ke %g J, courant %g\n", q, pm[0], pm[1], ke, cr);
+        }
+      SM_TRY(granula_coupler_step(cp, nex));
+    }
+  }
+  R->wall_prep = sm_now() - t_start;
+
+  /* release */
+  SM_TRY(granula_particles_set_material(ps, grain, GRANULA_MAT_DAMPING_NORMAL, 0.0));
+  SM_TRY(granula_particles_set_material(ps, grain, GRANULA_MAT_DAMPING_TANGENTIAL, 0.0));
+  SM_TRY(granula_particles_set_gravity(ps, g3));
+  SM_TRY(granula_particles_wall_remove(ps, w_gate));
+  double t0;
+  SM_TRY(granula_particles_measure(ps, GRANULA_M_TIME, &t0));
+  if (P->csv) {
+    csv = fopen(P->csv, "w");
+    if (csv)
+      fprintf(csv, "# %s: t_s T runout height ke_J base_min base_max base_mean mass_min mass_max sigzz_base "
+                   "(excess pressures and sigma'_zz over p0 = %.6g Pa; T = t sqrt(g/H0))\n",
+              P->name, R->p0);
+  }
+  const int64_t chunk = (int64_t)fmax(1.0, round(P->T_sample * tau / (P->dt * (double)substeps)));
+  double ke_peak = 0, T = 0, xf = L0;
+  R->base_max = R->mass_max = -HUGE_VAL, R->base_min = R->mass_min = HUGE_VAL, R->sig_base_max = 0;
+  const double elo[3] = {0, 0, 0}, ehi[3] = {L0, W, h}, alo[3] = {0, 0, 0}, ahi[3] = {xmax, W, ztop};
+  const double slo[3] = {0, 0, zb}, shi[3] = {L0, W, zb + 0.2 * H0};
+  for (int sample = 0;; sample++) {
+    double sig[9], pb[GRANULA_PORE_COUNT] = {0}, pm[GRANULA_PORE_COUNT] = {0}, ke, t, hf = 0;
+    SM_TRY(granula_measure_stress(ps, slo, shi, sig));
+    if (sample == 0) R->sig_base0 = sig[8] / R->p0;
+    else if (sig[8] / R->p0 > R->sig_base_max) R->sig_base_max = sig[8] / R->p0;
+    if (cp) {
+      SM_TRY(granula_measure_excess_pressure(grid, datum, 0.0, elo, ehi, 1.0, pb));
+      SM_TRY(granula_measure_excess_pressure(grid, datum, 0.0, alo, ahi, 0.9, pm));
+      if (sample > 0) {
+        R->base_max = fmax(R->base_max, pb[GRANULA_PORE_MAX] / R->p0);
+        R->base_min = fmin(R->base_min, pb[GRANULA_PORE_MIN] / R->p0);
+        R->mass_max = fmax(R->mass_max, pm[GRANULA_PORE_MAX] / R->p0);
+        R->mass_min = fmin(R->mass_min, pm[GRANULA_PORE_MIN] / R->p0);
+      }
+    }
+    SM_TRY(granula_particles_measure(ps, GRANULA_M_TIME, &t));
+    SM_TRY(granula_particles_measure(ps, GRANULA_M_KINETIC_TRANSLATIONAL, &ke));
+    SM_TRY(granula_measure_front(ps, 0, 0.01, &xf));
+    SM_TRY(sm_height(ps, 0.0, xf + dhi, dhi, zb, &hf));
+    T = (t - t0) / tau;
+    ke_peak = fmax(ke_peak, ke);
+    if (csv)
+      fprintf(csv, "%.6g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g\n", t - t0, T, (xf - L0) / L0, hf / L0, ke,
+              pb[GRANULA_PORE_MIN] / R->p0, pb[GRANULA_PORE_MAX] / R->p0, pb[GRANULA_PORE_MEAN] / R->p0,
+              pm[GRANULA_PORE_MIN] / R->p0, pm[GRANULA_PORE_MAX] / R->p0, sig[8] / R->p0);
+    if (P->verbose && sample % 10 == 0)
+      fprintf(stderr, "  %s: T = %6.2f  runout %5.2f  height %5.2f  KE/peak %.2e  base excess [%+.3f, %+.3f] p0  "
+                      "mass [%+.3f, %+.3f] p0  sigma'_zz,base %.3f p0  wall %.0f s\n",
+              P->name, T, (xf - L0) / L0, hf / L0, ke / (ke_peak > 0 ? ke_peak : 1), pb[0] / R->p0, pb[1] / R->p0,
+              pm[0] / R->p0, pm[1] / R->p0, sig[8] / R->p0, sm_now() - t_start);
+    if ((T >= P->T_min && ke < 1e-2 * ke_peak) || T >= P->T_max) {
+      R->runout = (xf - L0) / L0, R->height = hf / L0, R->t_end = t - t0, R->T_end = T;
+      break;
+    }
+    if (cp && sample > 0) {
+      double cr;
+      SM_TRY(granula_coupler_diagnostics(cp, GRANULA_CDIAG_COURANT, &cr));
+      R->cour_max = fmax(R->cour_max, cr);
+    }
+    if (cp) SM_TRY(granula_coupler_step(cp, chunk));
+    else SM_TRY(granula_particles_step(ps, chunk));
+  }
+  if (cp) {
+    SM_TRY(granula_coupler_diagnostics(cp, GRANULA_CDIAG_TIMING, R->timing));
+    SM_TRY(granula_coupler_diagnostics(cp, GRANULA_CDIAG_RESPONSE_RATIO, &R->resp_ratio));
+  }
+  double lost;
+  SM_TRY(granula_particles_measure(ps, GRANULA_M_LOST, &lost));
+  if (lost > 0 && P->verbose) fprintf(stderr, "%s: %.0f grains left the box\n", P->name, lost);
+  if (!cp) R->base_max = R->base_min = R->mass_max = R->mass_min = 0;
+  R->ok = 1;
+  rc = 0;
+fail:
+  R->wall = sm_now() - t_start;
+  if (csv) fclose(csv);
+  free(pos), free(rad), free(fix), free(mats), free(ids);
+  granula_coupler_destroy(cp);
+  granula_grid_destroy(grid);
+  granula_psd_destroy(psd);
+  granula_psd_destroy(psd_small);
+  granula_psd_destroy(psd_floor);
+  granula_particles_destroy(ps);
+  granula_ctx_destroy(ctx);
+  return rc;
+}
+
+#endif

@@ -1,0 +1,120 @@
+/* Large coarse-grained submerged slides (Zhao thesis Ch. 7.6, Appendix C LS1
+ * loose / LS2 dense, alpha = 100): a 50 m x 150 m column (a = 3) of parcels
+ * D in [1.8, 3.8] m, each standing for alpha^3 grains of D / alpha, in a fluid
+ * of 0.1 Pa s.  The loose column (n = 0.49) runs out far with a positive
+ * excess pore pressure up to ~0.35 p0 (Fig. 7-31); the dense one (n = 0.34)
+ * slumps, with a negative excess pore pressure at its base up to ~0.60 p0
+ * (Fig. 7-37); p0 = (1 - n)(rho_s - rho_f) g H_i.
+ * Usage: submerged_ls [seed] */
+#include "report.h"
+#include "submerged_common.h"
+
+static sm_params ls_params(int loose, uint64_t seed, const char *csv) {
+  sm_params P;
+  memset(&P, 0, sizeof P);
+  P.name = loose ? "LS1 loose" : "LS2 dense";
+  P.psd_table = 0, P.dmin = 1.8, P.dmax = 3.8;          /* parcels, uniform in diameter (Ch. 7.6) */
+  P.rho_s = 2650, P.kn = 6e7, P.ks = 5.4e7, P.theta_deg = 30, P.beta = 1, P.eta = 0.1, P.g = 9.81;
+  P.L0 = 50, P.a = 3, P.ny_pitch = 3, P.xmax_factor = 14, P.seed = seed;
+  P.loose = loose, P.dense_from_loose = !loose, P.n_loose = 0.49;
+  P.dt = 1.5e-3, P.dt_prep = 2e-3;                       /* contact-limited, lambda = 0.13 (Eq. 4.1) */
+  P.fluid = 1, P.rho_f = 1000, P.mu = 0.1, P.cg = 100;
+  P.substeps = 10;                                       /* fluid step 0.02 s */
+  P.cells_y = 1, P.depth_factor = 1.4, P.smoothing = 0.5;
+  P.T_min = 10, P.T_max = 60, P.T_sample = 0.25;
+  P.csv = csv, P.verbose = 1;
+  return P;
+}
+
+int main(int argc, char **argv) {
+  uint64_t seed = argc > 1 ? (uint64_t)atoll(argv[1]) : 7;
+  vr_report r;
+  vr_open(&r, "submerged_ls");
+  const char *E = "Coarse-grained submerged slides (Ch. 7.6, LS1 loose / LS2 dense, alpha = 100)";
+  char p1[512], p2[512], pc[512];
+  snprintf(p1, sizeof p1, "%s/submerged_ls1.dat", vr_outdir());
+  snprintf(p2, sizeof p2, "%s/submerged_ls2.dat", vr_outdir());
+  sm_params P1 = ls_params(1, seed, p1), P2 = ls_params(0, seed, p2);
+  sm_result L, D;
+  memset(&D, 0, sizeof D);
+  if (sm_run(&P1, &L) || sm_run(&P2, &D)) {
+    vr_row(&r, E, "run", "failed", "—", "—", "—", L.wall + D.wall, VR_FAIL, "a stepping call failed (stderr)");
+    return vr_close(&r);
+  }
+  FILE *out = fopen(vr_csv_path(pc, sizeof pc, "submerged_ls"), "w");
+  const char *src[2] = {p1, p2};
+  for (int b = 0; b < 2 && out; b++) {
+    FILE *in = fopen(src[b], "r");
+    int ch;
+    if (in) {
+      while ((ch = fgetc(in)) != EOF) fputc(ch, out);
+      fclose(in);
+    }
+    fputs("\n\n", out);
+  }
+  if (out) fclose(out);
+
+  vr_text(&r, E,
+          "Kept from LS1/LS2 (Appendix C): L0 = 50 m, H0 = 150 m (a = 3), parcels D uniform in [1.8, 3.8] m, "
+          "rho_s = 2650, K_n = 3e7 N/m, K_s = 2.7e7 N/m, tan 30, beta = 1, eta = 0.1, undamped, g = 9.81, fluid "
+          "1000 kg/m^3 and 0.1 Pa s, coarse-graining alpha = 100 (GRANULA_MAT_CG_FACTOR: the drag of alpha^3 grains "
+          "of D/alpha at their own Reynolds number, Eq. 7.18, rather than the thesis's alpha = D/d multiplier, "
+          "Eq. 7.20), so every group of Ch. 7.3 is the thesis's: a, [rho] = 2.65, [S] = H0/D10 = %.0f (thesis 80), "
+          "[eps] = %.3f / %.3f loose / dense (Eq. 7.5; thesis 0.082 / 0.112), Re = %.1f (Eq. 7.4 with the real "
+          "grains d = D10/alpha = 2 cm; the thesis's table gives 2682, which no choice of d and mu in its table "
+          "reproduces), n. Reduced: the periodic slice is W = %.1f m (3 largest parcels) instead of 30 m, giving %lld "
+          "/ %lld parcels instead of 5000-25000 (plane strain either way); the DEM step is 2e-3 s, set by the contacts "
+          "(lambda = 0.12 of sqrt(m_min/K_n)), instead of the thesis's 1e-5 s, which its explicit drag needed "
+          "(Ch. 7.6.1.1); granula's drag is integrated exactly (stable for any relaxation time); fluid step "
+          "0.02 s (10 DEM steps; 0.05 s was unstable, 0.01 s gives the same history), thesis 1e-3 s. "
+          "Fluid cells h = W = %.1f m cubes (%lld x %lld x %lld). Loose preparation: random insertion at 0.8 of the "
+          "drawn radii in the 50 x 150 m prism, then inflation to the drawn radii in 20 steps between the walls, "
+          "a lid and the floor without gravity (n = %.3f, few contacts: sigma'_zz at the base %.3f p0 at release), "
+          "as the thesis's generated loose prism; gravity and the gate removal start together. Dense: deposition "
+          "under gravity with contact damping 0.3 (dry), trim to H0, re-settle, then immersion (n = %.3f measured "
+          "in the interior; the thesis reports 0.34). Seed %llu.",
+          L.S, L.eps_char, D.eps_char, L.re_micro, L.W, (long long)L.ngrains, (long long)D.ngrains, L.h,
+          (long long)L.ncells[0], (long long)L.ncells[1], (long long)L.ncells[2], L.n0, L.sig_base0, D.n0,
+          (unsigned long long)seed);
+  char a[64], b[64], e[64];
+  snprintf(a, sizeof a, "%+.3f", L.base_max);
+  snprintf(b, sizeof b, "%.2fx", L.base_max / 0.35);
+  vr_row(&r, E, "LS1 loose: largest excess at the base / p0", a, "+0.35 (Fig. 7-31)", "—", vr_relerr(e, sizeof e, L.base_max, 0.35),
+         L.wall, L.base_max >= 0.175 && L.base_max <= 0.7 ? VR_PASS : VR_FAIL,
+         "bottom cell row under the initial column, every 0.25 T; pass if positive within a factor 2 of 0.35");
+  snprintf(a, sizeof a, "%+.3f / %+.3f", L.mass_max, L.mass_min);
+  vr_row(&r, E, "LS1 loose: max / min excess, all cells with grains", a, "mainly positive, small negative front", "—", "—",
+         L.wall, VR_INFO, "cells of porosity <= 0.9");
+  snprintf(a, sizeof a, "%+.3f", D.base_min);
+  vr_row(&r, E, "LS2 dense: most negative excess at the base / p0", a, "-0.60 (Fig. 7-37)", "—", vr_relerr(e, sizeof e, D.base_min, -0.60),
+         D.wall, D.base_min <= -0.30 && D.base_min >= -1.2 ? VR_PASS : VR_FAIL,
+         "pass if negative within a factor 2 of -0.60");
+  snprintf(a, sizeof a, "%+.3f / %+.3f", D.mass_max, D.mass_min);
+  vr_row(&r, E, "LS2 dense: max / min excess, all cells with grains", a, "negative at the base, small positive top", "—", "—",
+         D.wall, VR_INFO, "");
+  snprintf(a, sizeof a, "%.2f / %.2f", L.runout, D.runout);
+  vr_row(&r, E, "runout (L_f-L0)/L0 loose / dense", a, "loose far, dense short (Fig. 7-27)", "—", "—", L.wall + D.wall,
+         L.runout > 1.2 * D.runout ? VR_PASS : VR_FAIL, "pass if the loose runout exceeds the dense by 20%");
+  snprintf(a, sizeof a, "%.2f / %.2f", L.height, D.height);
+  vr_row(&r, E, "deposit height H_f/L0 loose / dense", a, "loose thin, dense thick (Fig. 7-27)", "—", "—", L.wall + D.wall,
+         L.height < D.height ? VR_PASS : VR_FAIL, "pass if loose < dense");
+  snprintf(a, sizeof a, "%.3f / %.3f", L.n0, D.n0);
+  vr_row(&r, E, "porosity before release, loose / dense", a, "0.49 / 0.34", "—", vr_relerr(e, sizeof e, D.n0, 0.34), L.wall_prep + D.wall_prep,
+         VR_INFO, "error column: dense against 0.34");
+  snprintf(a, sizeof a, "%.3f / %.3f", L.sig_base0, D.sig_base0);
+  vr_row(&r, E, "effective sigma'_zz at the base at release / p0, loose / dense", a, "≈ 0 / ≈ 1 (Figs. 7-32, 7-38)", "—", "—",
+         L.wall + D.wall, VR_INFO, "bottom 0.2 H0 of the column");
+  snprintf(a, sizeof a, "%.1f / %.1f", L.T_end, D.T_end);
+  vr_row(&r, E, "duration T = t (g/H0)^(1/2), loose / dense", a, "—", "—", "—", L.wall + D.wall, VR_INFO,
+         "stopped when E_k < 1% of its peak after T = 10, or at T = 60");
+  snprintf(a, sizeof a, "%.0f / %.0f s", L.wall, D.wall);
+  vr_row(&r, E, "wall time loose / dense (preparation included)", a, "107 / 150 h (desktop PC)", "—", "—", L.wall + D.wall,
+         VR_INFO, "");
+  vr_plot(&r, E, "submerged_ls",
+          "Left: runout against time, loose (LS1) and dense (LS2). Right: excess pore pressure over p0 in the bottom "
+          "row of cells under the initial column (largest cell for LS1, most negative cell for LS2, and the means).");
+  printf("submerged_ls: loose runout %.3f height %.3f base excess max %.3f (%.0f s); dense runout %.3f height %.3f "
+         "base excess min %.3f (%.0f s)\n",
+         L.runout, L.height, L.base_max, L.wall, D.runout, D.height, D.base_min, D.wall);
+  return vr_close(&r);
+}
