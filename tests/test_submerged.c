@@ -113,9 +113,9 @@ START_TEST(small_submerged_collapse_runs_shorter) {
   memset(&P, 0, sizeof P);
   P.name = "check";
   P.psd_table = 1, P.dscale = 2e-3, P.rho_s = 2650, P.kn = 3e7, P.ks = 2.7e7, P.theta_deg = 30, P.beta = 1;
-  P.eta = 0.1, P.g = 981, P.L0 = 0.012, P.a = 2.0, P.ny_pitch = 3, P.xmax_factor = 6, P.seed = 11, P.dt = 2e-7;
+  P.eta = 0.1, P.g = 981, P.L0 = 0.012, P.a = 2.0, P.ny_pitch = 3, P.xmax_factor = 6, P.seed = 11, P.dt = 2e-7, P.dt_prep = 4e-7;
   P.rho_f = 1000, P.mu = 0.01, P.cg = 1, P.substeps = 50, P.cells_y = 2, P.depth_factor = 1.5, P.smoothing = 0.5;
-  P.T_min = 3, P.T_max = 5, P.T_sample = 0.25;
+  P.T_min = 3, P.T_max = 4, P.T_sample = 0.25;
   sm_result dry, wet;
   P.fluid = 0;
   ck_assert_int_eq(sm_run(&P, &dry), 0);

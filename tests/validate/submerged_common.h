@@ -84,7 +84,8 @@ typedef struct {
   double base_max, base_min;  /* extremes over time of the base-probe excess pressure / p0 (cell max / min) */
   double mass_max, mass_min;  /* the same over all cells with porosity <= 0.9 */
   double sig_base0, sig_base_max; /* effective sigma_zz at the base / p0: at release, largest later */
-  double wall, wall_prep;
+  double wall, wall_prep, cpu; /* wall seconds (all, preparation), CPU seconds of the process so far */
+  double base_smooth_max, base_smooth_min; /* extremes of the base-row mean excess / p0 averaged over 0.5 T */
   double timing[3]; /* coupler wall split DEM / fluid / coupling, s */
   double cour_max, resp_ratio; /* largest fluid Courant number, exchange interval / min response time */
   double re_micro, eps_char, S, tv_scale; /* dimensionless groups of Ch. 7.3 */
@@ -333,8 +334,9 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
   const double datum[3] = {0, 0, ztop};
   int64_t substeps = P->fluid ? P->substeps : 1;
 
-  /* immersion */
+  /* immersion (full gravity from here on: the fluid carries the buoyancy) */
   if (P->fluid) {
+    if (!P->loose) SM_TRY(granula_particles_set_gravity(ps, g3));
     const int64_t nc[3] = {nx, P->cells_y, nz};
     const double glo[3] = {0, 0, 0}, ghi[3] = {xmax, W, ztop}, zero[3] = {0, 0, 0};
     R->ncells[0] = nx, R->ncells[1] = P->cells_y, R->ncells[2] = nz;
@@ -398,6 +400,9 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
   R->base_max = R->mass_max = -HUGE_VAL, R->base_min = R->mass_min = HUGE_VAL, R->sig_base_max = 0;
   const double elo[3] = {0, 0, 0}, ehi[3] = {L0, W, h}, alo[3] = {0, 0, 0}, ahi[3] = {xmax, W, ztop};
   const double slo[3] = {0, 0, zb}, shi[3] = {L0, W, zb + 0.2 * H0};
+  enum { SM_NS = 8192 };
+  static double ser_T[SM_NS], ser_u[SM_NS];
+  int nser = 0;
   for (int sample = 0;; sample++) {
     double sig[9], pb[GRANULA_PORE_COUNT] = {0}, pm[GRANULA_PORE_COUNT] = {0}, ke, t, hf = 0;
     SM_TRY(granula_measure_stress(ps, slo, shi, sig));
@@ -419,6 +424,7 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
     SM_TRY(sm_height(ps, 0.0, xf + dhi, dhi, zb, &hf));
     T = (t - t0) / tau;
     ke_peak = fmax(ke_peak, ke);
+    if (nser < SM_NS) ser_T[nser] = T, ser_u[nser++] = pb[GRANULA_PORE_MEAN] / R->p0;
     if (csv)
       fprintf(csv, "%.6g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g\n", t - t0, T, (xf - L0) / L0, hf / L0, ke,
               pb[GRANULA_PORE_MIN] / R->p0, pb[GRANULA_PORE_MAX] / R->p0, pb[GRANULA_PORE_MEAN] / R->p0,
@@ -448,10 +454,21 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
   SM_TRY(granula_particles_measure(ps, GRANULA_M_LOST, &lost));
   if (lost > 0 && P->verbose) fprintf(stderr, "%s: %.0f grains left the box\n", P->name, lost);
   if (!cp) R->base_max = R->base_min = R->mass_max = R->mass_min = 0;
+  /* running mean of the base-row mean over a window of 0.5 T (the sample-to-sample scatter is a
+   * fluctuation of a few exchanges; the thesis shows snapshots of smooth fields) */
+  for (int i = 1; i < nser; i++) {
+    double sum = 0;
+    int cnt = 0;
+    for (int j = 1; j < nser; j++)
+      if (fabs(ser_T[j] - ser_T[i]) <= 0.25 + 1e-9) sum += ser_u[j], cnt++;
+    if (cnt && (i == 1 || sum / cnt > R->base_smooth_max)) R->base_smooth_max = sum / cnt;
+    if (cnt && (i == 1 || sum / cnt < R->base_smooth_min)) R->base_smooth_min = sum / cnt;
+  }
   R->ok = 1;
   rc = 0;
 fail:
   R->wall = sm_now() - t_start;
+  R->cpu = (double)clock() / CLOCKS_PER_SEC;
   if (csv) fclose(csv);
   free(pos), free(rad), free(fix), free(mats), free(ids);
   granula_coupler_destroy(cp);

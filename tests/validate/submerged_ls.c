@@ -19,9 +19,9 @@ static sm_params ls_params(int loose, uint64_t seed, const char *csv) {
   P.loose = loose, P.dense_from_loose = !loose, P.n_loose = 0.49;
   P.dt = 1.5e-3, P.dt_prep = 2e-3;                       /* contact-limited, lambda = 0.13 (Eq. 4.1) */
   P.fluid = 1, P.rho_f = 1000, P.mu = 0.1, P.cg = 100;
-  P.substeps = 10;                                       /* fluid step 0.02 s */
+  P.substeps = 5;                                        /* fluid step 7.5e-3 s */
   P.cells_y = 1, P.depth_factor = 1.4, P.smoothing = 0.5;
-  P.T_min = 10, P.T_max = 60, P.T_sample = 0.25;
+  P.T_min = 8, P.T_max = 30, P.T_sample = 0.25;
   P.csv = csv, P.verbose = 1;
   return P;
 }
@@ -56,23 +56,28 @@ int main(int argc, char **argv) {
 
   vr_text(&r, E,
           "Kept from LS1/LS2 (Appendix C): L0 = 50 m, H0 = 150 m (a = 3), parcels D uniform in [1.8, 3.8] m, "
-          "rho_s = 2650, K_n = 3e7 N/m, K_s = 2.7e7 N/m, tan 30, beta = 1, eta = 0.1, undamped, g = 9.81, fluid "
+          "rho_s = 2650, tan 30, beta = 1, eta = 0.1, undamped, g = 9.81, fluid "
           "1000 kg/m^3 and 0.1 Pa s, coarse-graining alpha = 100 (GRANULA_MAT_CG_FACTOR: the drag of alpha^3 grains "
           "of D/alpha at their own Reynolds number, Eq. 7.18, rather than the thesis's alpha = D/d multiplier, "
-          "Eq. 7.20), so every group of Ch. 7.3 is the thesis's: a, [rho] = 2.65, [S] = H0/D10 = %.0f (thesis 80), "
+          "Eq. 7.20), so the groups of Ch. 7.3 are the thesis's but [eps]: a, [rho] = 2.65, [S] = H0/D10 = %.0f (thesis 80), "
           "[eps] = %.3f / %.3f loose / dense (Eq. 7.5; thesis 0.082 / 0.112), Re = %.1f (Eq. 7.4 with the real "
           "grains d = D10/alpha = 2 cm; the thesis's table gives 2682, which no choice of d and mu in its table "
           "reproduces), n. Reduced: the periodic slice is W = %.1f m (3 largest parcels) instead of 30 m, giving %lld "
           "/ %lld parcels instead of 5000-25000 (plane strain either way); the DEM step is 2e-3 s, set by the contacts "
           "(lambda = 0.12 of sqrt(m_min/K_n)), instead of the thesis's 1e-5 s, which its explicit drag needed "
-          "(Ch. 7.6.1.1); granula's drag is integrated exactly (stable for any relaxation time); fluid step "
-          "0.02 s (10 DEM steps; 0.05 s was unstable, 0.01 s gives the same history), thesis 1e-3 s. "
+          "(Ch. 7.6.1.1); granula's drag is integrated exactly (stable for any relaxation time). The fluid step is "
+          "7.5e-3 s (5 DEM steps; thesis 1e-3 s): with 1.5e-2 s the pore pressure of the dense column, lagged by one "
+          "exchange, pumped its elastic vibration until a contact overlapped by half a radius. The contact stiffness "
+          "is doubled (K_n = 6e7, K_s = 5.4e7 N/m, so [eps] is half the thesis's): with 3e7 the static overlaps at "
+          "the base of the 150 m column (~0.1 D) come close to the engine's runaway guard (half the smaller radius). "
           "Fluid cells h = W = %.1f m cubes (%lld x %lld x %lld). Loose preparation: random insertion at 0.8 of the "
           "drawn radii in the 50 x 150 m prism, then inflation to the drawn radii in 20 steps between the walls, "
           "a lid and the floor without gravity (n = %.3f, few contacts: sigma'_zz at the base %.3f p0 at release), "
           "as the thesis's generated loose prism; gravity and the gate removal start together. Dense: deposition "
           "under gravity with contact damping 0.3 (dry), trim to H0, re-settle, then immersion (n = %.3f measured "
-          "in the interior; the thesis reports 0.34). Seed %llu.",
+          "in the interior; the thesis reports 0.34), deposited from a 1.45 H0 loose prism under the buoyant weight "
+          "ramped up over 12 tau (a free fall onto the base with these soft contacts overlaps beyond the guard). "
+          "Floor grains are the largest 15%% of the size range (so that no grain wedges into the floor). Seed %llu.",
           L.S, L.eps_char, D.eps_char, L.re_micro, L.W, (long long)L.ngrains, (long long)D.ngrains, L.h,
           (long long)L.ncells[0], (long long)L.ncells[1], (long long)L.ncells[2], L.n0, L.sig_base0, D.n0,
           (unsigned long long)seed);
@@ -106,8 +111,11 @@ int main(int argc, char **argv) {
          L.wall + D.wall, VR_INFO, "bottom 0.2 H0 of the column");
   snprintf(a, sizeof a, "%.1f / %.1f", L.T_end, D.T_end);
   vr_row(&r, E, "duration T = t (g/H0)^(1/2), loose / dense", a, "—", "—", "—", L.wall + D.wall, VR_INFO,
-         "stopped when E_k < 1% of its peak after T = 10, or at T = 60");
-  snprintf(a, sizeof a, "%.0f / %.0f s", L.wall, D.wall);
+         "stopped when E_k < 1% of its peak after T = 8, or at T = 30");
+  snprintf(a, sizeof a, "%+.3f / %+.3f", L.base_smooth_max, D.base_smooth_min);
+  vr_row(&r, E, "base-row mean excess, 0.5 T running mean: LS1 max / LS2 min", a, "+0.35 / -0.60", "—", "—", L.wall + D.wall,
+         VR_INFO, "the cell-to-cell and sample-to-sample scatter averaged out");
+  snprintf(a, sizeof a, "%.0f / %.0f s (CPU %.0f s)", L.wall, D.wall, D.cpu);
   vr_row(&r, E, "wall time loose / dense (preparation included)", a, "107 / 150 h (desktop PC)", "—", "—", L.wall + D.wall,
          VR_INFO, "");
   vr_plot(&r, E, "submerged_ls",

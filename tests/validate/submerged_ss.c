@@ -92,6 +92,9 @@ int main(int argc, char **argv) {
   snprintf(a, sizeof a, "%+.3f / %+.3f", S.base_max, S.base_min);
   vr_row(&r, E, "max / min excess at the base row under the column", a, "small (Fig. 7-18)", "—", "—", S.wall, VR_INFO,
          "bottom cell row, x in [0, L0]");
+  snprintf(a, sizeof a, "%+.3f / %+.3f", S.base_smooth_max, S.base_smooth_min);
+  vr_row(&r, E, "base-row mean excess, 0.5 T running mean, max / min", a, "≤ 0.04 (Fig. 7-18)", "—", "—", S.wall, VR_INFO,
+         "the sample-to-sample scatter (a few exchanges) averaged out; not a criterion");
   snprintf(a, sizeof a, "%.3f", S.sig_base0);
   vr_row(&r, E, "effective sigma'_zz at the base before release / p0", a, "0.92 (Fig. 7-21)", "1 (buoyant weight)",
          vr_relerr(e, sizeof e, S.sig_base0, 1.0), S.wall, fabs(S.sig_base0 - 1) <= 0.2 ? VR_PASS : VR_FAIL,
@@ -105,6 +108,9 @@ int main(int argc, char **argv) {
   snprintf(a, sizeof a, "%.1f / %.1f", D.T_end, S.T_end);
   vr_row(&r, E, "duration T = t (g/H0)^(1/2), dry / submerged", a, "—", "—", "—", D.wall + S.wall, VR_INFO,
          "stopped when E_k < 1% of its peak (after T = 4) or at T = 10 / 14");
+  snprintf(a, sizeof a, "%.0f s wall, %.0f s CPU", D.wall + S.wall, S.cpu);
+  vr_row(&r, E, "cost of both runs (preparation included)", a, "—", "—", "—", D.wall + S.wall, VR_INFO,
+         "one thread; wall time on the shared machine (other jobs running), CPU time of this process");
   snprintf(a, sizeof a, "%.0f / %.0f / %.0f s", S.timing[0], S.timing[1], S.timing[2]);
   vr_row(&r, E, "submerged wall split DEM / fluid / coupling", a, "—", "—", "—", S.wall, VR_INFO,
          "the coupler's own clock; preparation not included");
