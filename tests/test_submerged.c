@@ -100,21 +100,24 @@ START_TEST(excess_is_zero_at_rest) {
 }
 END_TEST
 
-/* A small column (a = 2, L0 = 6 D10, plane strain) collapsing in the
+/* A small column (a = 1, L0 = 11 D10 = 2 cells, plane strain) collapsing in the
  * thesis's SS fluid (mu = 0.01 Pa s at g = 981 m/s^2: Re = 85, Eq. 7.4) and
  * in air by the same code: the submerged runout must be shorter (thesis
- * Ch. 7.4.2, Fig. 7-6) and the excess pore pressure bounded.  The bound
- * 0.5 p0 is loose on purpose: the thesis reports 0.04 p0 for its SS2
- * column, ours at this tiny size (2 cells across the column) fluctuates
- * around ~0.1-0.2 p0 cell by cell; a broken pressure coupling (e.g. a
- * porosity jump in one fluid step) gives several p0. */
+ * Ch. 7.4.2, Fig. 7-6; measured 0.51 against 1.20) and the excess pore
+ * pressure bounded.  The bound 0.8 p0 is loose on purpose: the thesis
+ * reports 0.04 p0 for its SS2 column; ours (2 cells across the column, as
+ * tests/validate/submerged_ss.c) scatters cell by cell and exchange by
+ * exchange, here between -0.45 and +0.21 p0 (single cells, single
+ * samples); a broken pressure coupling (a porosity jump within one fluid
+ * step, e.g. floor grains added after the fluid) gave 1.5 p0 at this size. */
 START_TEST(small_submerged_collapse_runs_shorter) {
   sm_params P;
   memset(&P, 0, sizeof P);
   P.name = "check";
   P.psd_table = 1, P.dscale = 2e-3, P.rho_s = 2650, P.kn = 3e7, P.ks = 2.7e7, P.theta_deg = 30, P.beta = 1;
-  P.eta = 0.1, P.g = 981, P.L0 = 0.012, P.a = 2.0, P.ny_pitch = 3, P.xmax_factor = 6, P.seed = 11, P.dt = 2e-7, P.dt_prep = 4e-7;
-  P.rho_f = 1000, P.mu = 0.01, P.cg = 1, P.substeps = 50, P.cells_y = 2, P.depth_factor = 1.5, P.smoothing = 0.5;
+  P.eta = 0.1, P.g = 981, P.L0 = 0.0216, P.a = 1.0, P.ny_pitch = 3, P.xmax_factor = 5, P.seed = 11, P.dt = 2e-7,
+  P.dt_prep = 4e-7;
+  P.rho_f = 1000, P.mu = 0.01, P.cg = 1, P.substeps = 50, P.cells_y = 1, P.depth_factor = 1.5, P.smoothing = 0.5;
   P.T_min = 3, P.T_max = 4, P.T_sample = 0.25;
   sm_result dry, wet;
   P.fluid = 0;
@@ -128,12 +131,14 @@ START_TEST(small_submerged_collapse_runs_shorter) {
           wet.sig_base0, dry.wall, wet.wall);
   ck_assert_double_gt(dry.runout, 0.3);
   ck_assert_double_lt(wet.runout, dry.runout);
-  ck_assert_double_lt(fabs(wet.mass_max), 0.5);
-  ck_assert_double_lt(fabs(wet.mass_min), 0.5);
+  ck_assert_double_lt(fabs(wet.mass_max), 0.8);
+  ck_assert_double_lt(fabs(wet.mass_min), 0.8);
   /* buoyancy: before release the effective stress at the base is the buoyant weight, about p0
-   * (0.2 H0 thick probe: its mean is ~0.9 p0; tolerance 25%) */
-  ck_assert_double_gt(wet.sig_base0, 0.65);
-  ck_assert_double_lt(wet.sig_base0, 1.15);
+   * (a 0.2 H0 = 1.6 grain thick probe: its mean is ~0.9 p0 with a few grains' scatter, and p0
+   * uses the porosity of a small interior box; tolerance 40%; without buoyancy it would be
+   * rho_s / (rho_s - rho_f) = 1.6 times more) */
+  ck_assert_double_gt(wet.sig_base0, 0.55);
+  ck_assert_double_lt(wet.sig_base0, 1.3);
 }
 END_TEST
 

@@ -70,7 +70,8 @@ int main(int argc, char **argv) {
           "growing with [S] (Fig. 7-8), so our runouts are expected lower than its curves at the same a. Fluid "
           "cells are cubes of h = W = %.1f mm = %.1f D10 (%lld x %lld x %lld), the thesis's converged mesh ratio "
           "(Fig. 6-9: D_mesh/D >= 5), i.e. only 2 cells across the column, with the exact-overlap porosity "
-          "smoothed over 0.5 h. The probe is the bottom row of cells under the initial column; the extremes are "
+          "smoothed over 0.5 h; the fluid starts hydrostatic and every grain (the floor grains, the largest 15%% of "
+          "the size range, included) exists before it. The probe is the bottom row of cells under the initial column; the extremes are "
           "also taken over every cell holding grains (porosity <= 0.9). Seed %llu.",
           S.n0, S.re_micro, 1e3 * S.H0 / Pw.a, 1e3 * S.H0, S.S, S.eps_char, 1e3 * S.W, (long long)S.ngrains,
           (long long)S.nfloor, 1e3 * S.h, S.h / 2e-3, (long long)S.ncells[0], (long long)S.ncells[1],
