@@ -77,10 +77,10 @@ int main(int argc, char **argv) {
   const double D[5] = {1.8e-3, 2.0e-3, 2.4e-3, 3.0e-3, 3.6e-3}, P[5] = {0, 10, 50, 85, 100}; /* Fig. 4-1 */
   CHECK(granula_psd_create_table(ctx, 5, D, P, GRANULA_PSD_BY_MASS, 1, &sandpsd));
   CHECK(granula_psd_create_uniform(ctx, 3.1e-3, 3.6e-3, 2, &floorpsd));
-  const double f0[2] = {0, 0}, f1[2] = {L0, W}, f2[2] = {xmax, W};
+  const double f0[2] = {0, 0}, f1[2] = {L0, W}, f2lo[2] = {L0, 0}, f2[2] = {xmax, W};
   const int fper[2] = {0, 1};
   CHECK(granula_scene_add_floor(ps, floorpsd, f0, f1, fper, 0, sand, NULL, NULL));
-  CHECK(granula_scene_add_floor(ps, floorpsd, f1, f2, fper, 0, sand, NULL, NULL));
+  CHECK(granula_scene_add_floor(ps, floorpsd, f2lo, f2, fper, 0, sand, NULL, NULL));
   const double zb = 3.35e-3; /* mean top of the floor grains */
   double vmean;
   CHECK(granula_psd_mean_volume(sandpsd, &vmean));

@@ -19,7 +19,7 @@ static sm_params ls_params(int loose, uint64_t seed, const char *csv) {
   P.loose = loose, P.dense_from_loose = !loose, P.n_loose = 0.49;
   P.dt = 1.5e-3, P.dt_prep = 2e-3;                       /* contact-limited, lambda = 0.13 (Eq. 4.1) */
   P.fluid = 1, P.rho_f = 1000, P.mu = 0.1, P.cg = 100;
-  P.substeps = 5;                                        /* fluid step 7.5e-3 s */
+  P.substeps = 2;                                        /* fluid step 3e-3 s */
   P.cells_y = 1, P.depth_factor = 1.4, P.smoothing = 0.5;
   P.T_min = 8, P.T_max = 30, P.T_sample = 0.25;
   P.csv = csv, P.verbose = 1;
@@ -66,8 +66,9 @@ int main(int argc, char **argv) {
           "/ %lld parcels instead of 5000-25000 (plane strain either way); the DEM step is 2e-3 s, set by the contacts "
           "(lambda = 0.12 of sqrt(m_min/K_n)), instead of the thesis's 1e-5 s, which its explicit drag needed "
           "(Ch. 7.6.1.1); granula's drag is integrated exactly (stable for any relaxation time). The fluid step is "
-          "7.5e-3 s (5 DEM steps; thesis 1e-3 s): with 1.5e-2 s the pore pressure of the dense column, lagged by one "
-          "exchange, pumped its elastic vibration until a contact overlapped by half a radius. The contact stiffness "
+          "3e-3 s (2 DEM steps; thesis 1e-3 s): with 1.5e-2 s the pore pressure of the dense column, lagged by one "
+          "exchange, pumped its elastic vibration at immersion until a contact overlapped by half a radius, and with "
+          "7.5e-3 s the same happened during the slump (T = 2.9). The contact stiffness "
           "is doubled (K_n = 6e7, K_s = 5.4e7 N/m, so [eps] is half the thesis's): with 3e7 the static overlaps at "
           "the base of the 150 m column (~0.1 D) come close to the engine's runaway guard (half the smaller radius). "
           "Fluid cells h = W = %.1f m cubes (%lld x %lld x %lld). Loose preparation: random insertion at 0.8 of the "
