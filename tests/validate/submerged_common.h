@@ -425,6 +425,7 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
     T = (t - t0) / tau;
     ke_peak = fmax(ke_peak, ke);
     if (nser < SM_NS) ser_T[nser] = T, ser_u[nser++] = pb[GRANULA_PORE_MEAN] / R->p0;
+    R->runout = (xf - L0) / L0, R->height = hf / L0, R->t_end = t - t0, R->T_end = T; /* so far (kept on failure) */
     if (csv)
       fprintf(csv, "%.6g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g\n", t - t0, T, (xf - L0) / L0, hf / L0, ke,
               pb[GRANULA_PORE_MIN] / R->p0, pb[GRANULA_PORE_MAX] / R->p0, pb[GRANULA_PORE_MEAN] / R->p0,

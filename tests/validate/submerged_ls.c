@@ -37,10 +37,16 @@ int main(int argc, char **argv) {
   sm_params P1 = ls_params(1, seed, p1), P2 = ls_params(0, seed, p2);
   sm_result L, D;
   memset(&D, 0, sizeof D);
-  if (sm_run(&P1, &L) || sm_run(&P2, &D)) {
-    vr_row(&r, E, "run", "failed", "—", "—", "—", L.wall + D.wall, VR_FAIL, "a stepping call failed (stderr)");
+  if (sm_run(&P1, &L)) {
+    vr_row(&r, E, "LS1 run", "failed", "—", "—", "—", L.wall, VR_FAIL, "a stepping call failed (stderr)");
     return vr_close(&r);
   }
+  /* LS2 may stop early: its rows then report the history up to there, marked FAIL */
+  const int dfail = sm_run(&P2, &D) != 0;
+  char dn[256];
+  snprintf(dn, sizeof dn, "LS2 stopped at T = %.1f (GRANULA_E_UNSTABLE: one contact overlapped by more than half a radius, stderr)",
+           D.T_end);
+  if (dfail) vr_row(&r, E, "LS2 run", "stopped", "—", "—", "—", D.wall, VR_FAIL, dn);
   FILE *out = fopen(vr_csv_path(pc, sizeof pc, "submerged_ls"), "w");
   const char *src[2] = {p1, p2};
   for (int b = 0; b < 2 && out; b++) {
@@ -93,17 +99,18 @@ int main(int argc, char **argv) {
          L.wall, VR_INFO, "cells of porosity <= 0.9");
   snprintf(a, sizeof a, "%+.3f", D.base_min);
   vr_row(&r, E, "LS2 dense: most negative excess at the base / p0", a, "-0.60 (Fig. 7-37)", "—", vr_relerr(e, sizeof e, D.base_min, -0.60),
-         D.wall, D.base_min <= -0.30 && D.base_min >= -1.2 ? VR_PASS : VR_FAIL,
-         "pass if negative within a factor 2 of -0.60");
+         D.wall, !dfail && D.base_min <= -0.30 && D.base_min >= -1.2 ? VR_PASS : VR_FAIL,
+         dfail ? dn : "pass if negative within a factor 2 of -0.60");
   snprintf(a, sizeof a, "%+.3f / %+.3f", D.mass_max, D.mass_min);
   vr_row(&r, E, "LS2 dense: max / min excess, all cells with grains", a, "negative at the base, small positive top", "—", "—",
          D.wall, VR_INFO, "");
   snprintf(a, sizeof a, "%.2f / %.2f", L.runout, D.runout);
   vr_row(&r, E, "runout (L_f-L0)/L0 loose / dense", a, "loose far, dense short (Fig. 7-27)", "—", "—", L.wall + D.wall,
-         L.runout > 1.2 * D.runout ? VR_PASS : VR_FAIL, "pass if the loose runout exceeds the dense by 20%");
+         !dfail && L.runout > 1.2 * D.runout ? VR_PASS : VR_FAIL,
+         dfail ? dn : "pass if the loose runout exceeds the dense by 20%");
   snprintf(a, sizeof a, "%.2f / %.2f", L.height, D.height);
   vr_row(&r, E, "deposit height H_f/L0 loose / dense", a, "loose thin, dense thick (Fig. 7-27)", "—", "—", L.wall + D.wall,
-         L.height < D.height ? VR_PASS : VR_FAIL, "pass if loose < dense");
+         !dfail && L.height < D.height ? VR_PASS : VR_FAIL, dfail ? dn : "pass if loose < dense");
   snprintf(a, sizeof a, "%.3f / %.3f", L.n0, D.n0);
   vr_row(&r, E, "porosity before release, loose / dense", a, "0.49 / 0.34", "—", vr_relerr(e, sizeof e, D.n0, 0.34), L.wall_prep + D.wall_prep,
          VR_INFO, "error column: dense against 0.34");
