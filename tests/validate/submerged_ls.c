@@ -14,10 +14,10 @@ static sm_params ls_params(int loose, uint64_t seed, const char *csv) {
   memset(&P, 0, sizeof P);
   P.name = loose ? "LS1 loose" : "LS2 dense";
   P.psd_table = 0, P.dmin = 1.8, P.dmax = 3.8;          /* parcels, uniform in diameter (Ch. 7.6) */
-  P.rho_s = 2650, P.kn = 6e7, P.ks = 5.4e7, P.theta_deg = 30, P.beta = 1, P.eta = 0.1, P.g = 9.81;
+  P.rho_s = 2650, P.kn = 1.2e8, P.ks = 1.08e8, P.theta_deg = 30, P.beta = 1, P.eta = 0.1, P.g = 9.81;
   P.L0 = 50, P.a = 3, P.ny_pitch = 3, P.xmax_factor = 14, P.seed = seed;
   P.loose = loose, P.dense_from_loose = !loose, P.n_loose = 0.49;
-  P.dt = 1.5e-3, P.dt_prep = 2e-3;                       /* contact-limited, lambda = 0.13 (Eq. 4.1) */
+  P.dt = 1e-3, P.dt_prep = 2e-3;                         /* contact-limited, lambda = 0.12 (Eq. 4.1) */
   P.fluid = 1, P.rho_f = 1000, P.mu = 0.1, P.cg = 100;
   P.substeps = 2;                                        /* fluid step 3e-3 s */
   P.cells_y = 1, P.depth_factor = 1.4, P.smoothing = 0.5;
@@ -65,18 +65,20 @@ int main(int argc, char **argv) {
           "rho_s = 2650, tan 30, beta = 1, eta = 0.1, undamped, g = 9.81, fluid "
           "1000 kg/m^3 and 0.1 Pa s, coarse-graining alpha = 100 (GRANULA_MAT_CG_FACTOR: the drag of alpha^3 grains "
           "of D/alpha at their own Reynolds number, Eq. 7.18, rather than the thesis's alpha = D/d multiplier, "
-          "Eq. 7.20), so the groups of Ch. 7.3 are the thesis's but [eps]: a, [rho] = 2.65, [S] = H0/D10 = %.0f (thesis 80), "
+          "Eq. 7.20), so the groups of Ch. 7.3 are the thesis's except [eps]: a, [rho] = 2.65, [S] = H0/D10 = %.0f (thesis 80), "
           "[eps] = %.3f / %.3f loose / dense (Eq. 7.5; thesis 0.082 / 0.112), Re = %.1f (Eq. 7.4 with the real "
           "grains d = D10/alpha = 2 cm; the thesis's table gives 2682, which no choice of d and mu in its table "
           "reproduces), n. Reduced: the periodic slice is W = %.1f m (3 largest parcels) instead of 30 m, giving %lld "
-          "/ %lld parcels instead of 5000-25000 (plane strain either way); the DEM step is 2e-3 s, set by the contacts "
+          "/ %lld parcels instead of 5000-25000 (plane strain either way); the DEM step is 1e-3 s, set by the contacts "
           "(lambda = 0.12 of sqrt(m_min/K_n)), instead of the thesis's 1e-5 s, which its explicit drag needed "
           "(Ch. 7.6.1.1); granula's drag is integrated exactly (stable for any relaxation time). The fluid step is "
           "3e-3 s (2 DEM steps; thesis 1e-3 s): with 1.5e-2 s the pore pressure of the dense column, lagged by one "
-          "exchange, pumped its elastic vibration at immersion until a contact overlapped by half a radius, and with "
-          "7.5e-3 s the same happened during the slump (T = 2.9). The contact stiffness "
-          "is doubled (K_n = 6e7, K_s = 5.4e7 N/m, so [eps] is half the thesis's): with 3e7 the static overlaps at "
-          "the base of the 150 m column (~0.1 D) come close to the engine's runaway guard (half the smaller radius). "
+          "exchange, pumped its elastic vibration at immersion until a contact overlapped by half a radius. The contact "
+          "stiffness is four times the thesis's (K_n = 1.2e8, K_s = 1.08e8 N/m, so [eps] is a quarter of the "
+          "thesis's): with 3e7 the overlaps at the base of the 150 m column (~0.1 D on average) cross the particle "
+          "engine's runaway guard (half the smaller radius) in force chains, and with 6e7 one contact of the slumping "
+          "dense column still did (at T = 2.75, the same contact for fluid steps of 7.5 and 3 ms and DEM steps of 1.5 "
+          "and 1 ms). "
           "Fluid cells h = W = %.1f m cubes (%lld x %lld x %lld). Loose preparation: random insertion at 0.8 of the "
           "drawn radii in the 50 x 150 m prism, then inflation to the drawn radii in 20 steps between the walls, "
           "a lid and the floor without gravity (n = %.3f, few contacts: sigma'_zz at the base %.3f p0 at release), "
