@@ -366,16 +366,6 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
     SM_TRY(granula_coupler_set_porosity(cp, GRANULA_POROSITY_OVERLAP, P->smoothing * h, 0.05));
     if (!P->loose) { /* buoyancy unloads the contacts a little: let the column and the fluid settle */
       int64_t nex = (int64_t)ceil(0.3 * tau / (P->dt * P->substeps));
-      if (getenv("SM_DEBUG"))
-        for (int q = 0; q < 10; q++) {
-          double pm[4], ke, cr;
-          const double alo[3] = {0, 0, 0}, ahi[3] = {xmax, W, ztop};
-          SM_TRY(granula_coupler_step(cp, 1));
-          SM_TRY(granula_measure_excess_pressure(grid, datum, 0.0, alo, ahi, 1.0, pm));
-          SM_TRY(granula_particles_measure(ps, GRANULA_M_KINETIC_TRANSLATIONAL, &ke));
-          SM_TRY(granula_coupler_diagnostics(cp, GRANULA_CDIAG_COURANT, &cr));
-          fprintf(stderr, "debug exchange %d: excess [%g, %g] Pa, ke %g J, courant %g\n", q, pm[0], pm[1], ke, cr);
-        }
       SM_TRY(granula_coupler_step(cp, nex));
     }
   }
