@@ -121,7 +121,7 @@ $(B)/tests/suites.h: $(TEST_SRCS)
 	@for f in $(TEST_SRCS); do n=$$(basename $$f .c); n=$${n#test_}; \
 	  echo "X($$n)"; done > $@
 
-$(B)/obj/tests/%.o: tests/%.c $(HDRS) tests/check_util.h $(wildcard tests/validate/*.h)
+$(B)/obj/tests/%.o: tests/%.c $(HDRS) tests/check_util.h tests/check_memstream.h $(wildcard tests/validate/*.h)
 	@mkdir -p $(dir $@)
 	$(CC) $(TEST_CFLAGS) -c $< -o $@
 
