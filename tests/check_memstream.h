@@ -6,8 +6,11 @@
 #define GRANULA_CHECK_MEMSTREAM_H
 
 #include <check.h>
+#include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <zlib.h>
 
 typedef struct {
   unsigned char *data;
@@ -53,6 +56,51 @@ static inline size_t mem_read(void *user, void *buf, size_t n) {
 static inline memsrc src_of(const unsigned char *d, size_t n) {
   memsrc s = {d, n, 0, 0, -1};
   return s;
+}
+
+static inline void put_le32(unsigned char *b, uint32_t v) {
+  for (int i = 0; i < 4; i++) b[i] = (unsigned char)(v >> (8 * i));
+}
+
+/* Recompute the trailer CRC of a stream of n bytes after editing it. */
+static inline void fix_trailer(unsigned char *d, size_t n) { put_le32(d + n - 4, (uint32_t)crc32(0L, d, (uInt)(n - 4))); }
+
+/* The whole file at path (the test fails if it cannot be opened). */
+static inline membuf mem_slurp(const char *path) {
+  FILE *fp = fopen(path, "rb");
+  ck_assert_ptr_nonnull(fp);
+  membuf m = {0};
+  m.fail_after = -1;
+  unsigned char buf[4096];
+  size_t got;
+  while ((got = fread(buf, 1, sizeof buf, fp)) > 0) mem_write(&m, buf, got);
+  fclose(fp);
+  return m;
+}
+
+/* The checkpoint stream a fuzz input encodes (tests/fuzz/fuzz_load.c): a
+ * mode byte, then the stream itself; odd modes carry the 16-byte header
+ * and the inflated chunks, deflated here with a fixed trailer.  Returns a
+ * malloc'd stream of *sn bytes, or NULL for an empty input. */
+static inline unsigned char *fuzz_input_stream(const membuf *m, size_t *sn) {
+  unsigned char *stream = NULL;
+  *sn = 0;
+  if (m->len >= 17 && (m->data[0] & 1)) {
+    uLong bound = compressBound((uLong)(m->len - 17));
+    stream = malloc(16 + bound + 4);
+    ck_assert_ptr_nonnull(stream);
+    memcpy(stream, m->data + 1, 16);
+    uLongf clen = bound;
+    ck_assert_int_eq(compress2(stream + 16, &clen, m->data + 17, (uLong)(m->len - 17), 1), Z_OK);
+    *sn = 16 + clen + 4;
+    fix_trailer(stream, *sn);
+  } else if (m->len >= 1) {
+    stream = malloc(m->len);
+    ck_assert_ptr_nonnull(stream);
+    memcpy(stream, m->data + 1, m->len - 1);
+    *sn = m->len - 1;
+  }
+  return stream;
 }
 
 #endif

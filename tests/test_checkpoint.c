@@ -242,16 +242,6 @@ static void grid_refused(granula_ctx *c, granula_grid *t, const grid_snap *befor
   grid_snap_free(&now);
 }
 
-static void put_le32(unsigned char *b, uint32_t v) {
-  for (int i = 0; i < 4; i++) b[i] = (unsigned char)(v >> (8 * i));
-}
-
-/* Recompute the trailer CRC after editing the header. */
-static void fix_trailer(unsigned char *d, size_t n) {
-  uint32_t crc = (uint32_t)crc32(0L, d, (uInt)(n - 4));
-  put_le32(d + n - 4, crc);
-}
-
 /* Truncation at many lengths, a changed byte at many positions, foreign
  * data, another kind, a newer major, another grid size or box: all refused
  * with GRANULA_E_FORMAT, the target (a grid with state) bitwise untouched,
@@ -918,35 +908,13 @@ START_TEST(fuzz_corpus_replay) {
     if (e->d_name[0] == '.') continue;
     char path[512];
     snprintf(path, sizeof path, "tests/fuzz/corpus/%s", e->d_name);
-    FILE *fp = fopen(path, "rb");
-    ck_assert_ptr_nonnull(fp);
-    membuf m = {0};
-    m.fail_after = -1;
-    unsigned char buf[4096];
-    size_t got;
-    while ((got = fread(buf, 1, sizeof buf, fp)) > 0) mem_write(&m, buf, got);
-    fclose(fp);
+    membuf m = mem_slurp(path);
     if (m.len >= 1 && (m.data[0] & 4)) { /* a coupler input: replayed by the coupler_checkpoint suite */
       free(m.data);
       continue;
     }
-    /* the harness's encoding (tests/fuzz/fuzz_load.c): a mode byte; odd
-     * modes carry the header and the inflated chunks, deflated here */
-    unsigned char *stream = NULL;
-    size_t sn = 0;
-    if (m.len >= 17 && (m.data[0] & 1)) {
-      uLong bound = compressBound((uLong)(m.len - 17));
-      stream = malloc(16 + bound + 4);
-      memcpy(stream, m.data + 1, 16);
-      uLongf clen = bound;
-      ck_assert_int_eq(compress2(stream + 16, &clen, m.data + 17, (uLong)(m.len - 17), 1), Z_OK);
-      sn = 16 + clen + 4;
-      fix_trailer(stream, sn);
-    } else if (m.len >= 1) {
-      stream = malloc(m.len);
-      memcpy(stream, m.data + 1, m.len - 1);
-      sn = m.len - 1;
-    }
+    size_t sn;
+    unsigned char *stream = fuzz_input_stream(&m, &sn);
     int particles = m.len >= 1 && (m.data[0] & 2);
     granula_grid *g = NULL;
     granula_particles *ps = NULL;

@@ -20,9 +20,6 @@
 
 #include "check_memstream.h"
 
-static void put_le32(unsigned char *b, uint32_t v) {
-  for (int i = 0; i < 4; i++) b[i] = (unsigned char)(v >> (8 * i));
-}
 static void put_le64(unsigned char *b, uint64_t v) {
   for (int i = 0; i < 8; i++) b[i] = (unsigned char)(v >> (8 * i));
 }
@@ -31,7 +28,6 @@ static uint64_t get_le64(const unsigned char *b) {
   for (int i = 0; i < 8; i++) v |= (uint64_t)b[i] << (8 * i);
   return v;
 }
-static void fix_trailer(unsigned char *d, size_t n) { put_le32(d + n - 4, (uint32_t)crc32(0L, d, (uInt)(n - 4))); }
 
 /* ------------------------------------------------------------ the coupled scene */
 
@@ -817,33 +813,13 @@ START_TEST(coupler_fuzz_corpus_replay) {
     if (e->d_name[0] == '.') continue;
     char path[512];
     snprintf(path, sizeof path, "tests/fuzz/corpus/%s", e->d_name);
-    FILE *fp = fopen(path, "rb");
-    ck_assert_ptr_nonnull(fp);
-    membuf m = {0};
-    m.fail_after = -1;
-    unsigned char buf[4096];
-    size_t got;
-    while ((got = fread(buf, 1, sizeof buf, fp)) > 0) mem_write(&m, buf, got);
-    fclose(fp);
+    membuf m = mem_slurp(path);
     if (m.len < 1 || !(m.data[0] & 4)) {
       free(m.data);
       continue;
     }
-    unsigned char *stream = NULL;
-    size_t sn = 0;
-    if (m.len >= 17 && (m.data[0] & 1)) {
-      uLong bound = compressBound((uLong)(m.len - 17));
-      stream = malloc(16 + bound + 4);
-      memcpy(stream, m.data + 1, 16);
-      uLongf clen = bound;
-      ck_assert_int_eq(compress2(stream + 16, &clen, m.data + 17, (uLong)(m.len - 17), 1), Z_OK);
-      sn = 16 + clen + 4;
-      fix_trailer(stream, sn);
-    } else {
-      stream = malloc(m.len);
-      memcpy(stream, m.data + 1, m.len - 1);
-      sn = m.len - 1;
-    }
+    size_t sn;
+    unsigned char *stream = fuzz_input_stream(&m, &sn);
     trio t = {c, NULL, NULL, NULL};
     GR_OK(c, granula_particles_create(c, &t.ps));
     GR_OK(c, granula_grid_create(c, n, lo, hi, &t.g));
