@@ -24,6 +24,7 @@
 #define SUBMERGED_COMMON_H
 
 #include "granula.h"
+#include "report.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -470,6 +471,25 @@ fail:
   granula_particles_destroy(ps);
   granula_ctx_destroy(ctx);
   return rc;
+}
+
+/* Concatenate the two per-run data files a and b into <out>/<name>.csv as
+ * two gnuplot blocks (separated by two blank lines); a missing input gives
+ * an empty block. */
+static inline void sm_join_blocks(const char *name, const char *a, const char *b) {
+  char pc[512];
+  FILE *out = fopen(vr_csv_path(pc, sizeof pc, name), "w");
+  const char *src[2] = {a, b};
+  for (int k = 0; k < 2 && out; k++) {
+    FILE *in = fopen(src[k], "r");
+    int ch;
+    if (in) {
+      while ((ch = fgetc(in)) != EOF) fputc(ch, out);
+      fclose(in);
+    }
+    fputs("\n\n", out);
+  }
+  if (out) fclose(out);
 }
 
 #endif

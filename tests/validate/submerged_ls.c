@@ -31,7 +31,7 @@ int main(int argc, char **argv) {
   vr_report r;
   vr_open(&r, "submerged_ls");
   const char *E = "Coarse-grained submerged slides (Ch. 7.6, LS1 loose / LS2 dense, alpha = 100)";
-  char p1[512], p2[512], pc[512];
+  char p1[512], p2[512];
   snprintf(p1, sizeof p1, "%s/submerged_ls1.dat", vr_outdir());
   snprintf(p2, sizeof p2, "%s/submerged_ls2.dat", vr_outdir());
   sm_params P1 = ls_params(1, seed, p1), P2 = ls_params(0, seed, p2);
@@ -47,18 +47,7 @@ int main(int argc, char **argv) {
   snprintf(dn, sizeof dn, "LS2 stopped at T = %.1f (GRANULA_E_UNSTABLE: one contact overlapped by more than half a radius, stderr)",
            D.T_end);
   if (dfail) vr_row(&r, E, "LS2 run", "stopped", "—", "—", "—", D.wall, VR_FAIL, dn);
-  FILE *out = fopen(vr_csv_path(pc, sizeof pc, "submerged_ls"), "w");
-  const char *src[2] = {p1, p2};
-  for (int b = 0; b < 2 && out; b++) {
-    FILE *in = fopen(src[b], "r");
-    int ch;
-    if (in) {
-      while ((ch = fgetc(in)) != EOF) fputc(ch, out);
-      fclose(in);
-    }
-    fputs("\n\n", out);
-  }
-  if (out) fclose(out);
+  sm_join_blocks("submerged_ls", p1, p2);
 
   vr_text(&r, E,
           "Kept from LS1/LS2 (Appendix C): L0 = 50 m, H0 = 150 m (a = 3), parcels D uniform in [1.8, 3.8] m, "

@@ -32,7 +32,7 @@ int main(int argc, char **argv) {
   vr_report r;
   vr_open(&r, "submerged_ss");
   const char *E = "Submerged column collapse (Ch. 7.4-7.5, SS2 against SD2)";
-  char pd[512], pw[512], pc[512];
+  char pd[512], pw[512];
   snprintf(pd, sizeof pd, "%s/submerged_ss_dry.dat", vr_outdir());
   snprintf(pw, sizeof pw, "%s/submerged_ss_wet.dat", vr_outdir());
   sm_params Pd = ss_params(0, seed, pd), Pw = ss_params(1, seed, pw);
@@ -42,18 +42,7 @@ int main(int argc, char **argv) {
     return vr_close(&r);
   }
   /* plot data: block 0 dry, block 1 submerged */
-  FILE *out = fopen(vr_csv_path(pc, sizeof pc, "submerged_ss"), "w");
-  const char *src[2] = {pd, pw};
-  for (int b = 0; b < 2 && out; b++) {
-    FILE *in = fopen(src[b], "r");
-    int ch;
-    if (in) {
-      while ((ch = fgetc(in)) != EOF) fputc(ch, out);
-      fclose(in);
-    }
-    fputs("\n\n", out);
-  }
-  if (out) fclose(out);
+  sm_join_blocks("submerged_ss", pd, pw);
 
   vr_text(&r, E,
           "One column, prepared by deposition (dense, n0 = %.3f measured in its interior against the thesis's 0.43), "
