@@ -19,6 +19,10 @@
  *   size     [S] at a = 2, GRANULA_COLLAPSE_SIZE_SEEDS (default 3) seeds per point -> collapse_size.tsv
  *   scale    a = 10 and a = 3.3 at growing column widths (GRANULA_COLLAPSE_SCALE_A
  *            = "10", "3.3" or both)                          -> collapse_scale.tsv
+ *   calib    the series again at eta = 0.2, the value at which the triaxial tests
+ *            reproduce the thesis's eta = 0.1 angles (docs/scene-triaxial-repose.md
+ *            section 4): does one factor 2 in eta also bring the runout to Lube?
+ *                                                            -> collapse_calib.tsv
  * With GRANULA_COLLAPSE_CACHE=1 finished runs are kept and re-used
  * (collapse_common.h), so a part can be run in pieces under the CPU lock. */
 #define _POSIX_C_SOURCE 200809L
@@ -49,6 +53,8 @@ static const char *EXP_M = "Column collapse: mechanics at a = 3.3 (Ch. 5.4)";
 static const char *EXP_E = "Column collapse: eta and [eps] (Ch. 5.3.2, 5.3.4)";
 static const char *EXP_S = "Column collapse: model size ratio [S] at a = 2 (Ch. 5.3.3)";
 static const char *EXP_W = "Column collapse: convergence with the column width in grains (a = 3.3, 10)";
+static const char *EXP_C = "Column collapse: the series at eta = 0.2 (the triaxial calibration)";
+#define CALIB_ETA 0.2
 
 static char *fmt(char *b, size_t n, const char *f, double v) {
   snprintf(b, n, f, v);
@@ -470,6 +476,78 @@ static int part_size(const size_t *J, int nss) {
 }
 
 /* width convergence at a = 10 and 3.3 */
+/* the series at eta = CALIB_ETA; Js: the eta = 0.1 series of the same widths and seeds (NULL if not run) */
+static int part_calib(const size_t *Jc, const size_t *Js, int ns, double shrink) {
+  vr_report R;
+  vr_open(&R, "collapse_calib");
+  char b1[160], b2[96], b3[96], note[600], csvp[512];
+  double cpu = 0;
+  for (int i = 0; i < NA * ns; i++) cpu += Res[Jc[i]].cpu;
+  vr_text(&R, EXP_C,
+          "The aspect-ratio series of the first section (same widths, scale %.2f, seeds and set-up) with the rolling "
+          "coefficient eta = %.1f instead of the thesis's 0.1. At eta = 0.2 our triaxial samples give phi_peak 42.5 deg "
+          "and phi_cv 32.9 deg, the thesis's eta = 0.1 values (41.4 / 32.6 deg, Table 4-3) within a degree "
+          "(docs/scene-triaxial-repose.md section 4), i.e. the thesis's modified ESyS-Particle resists rolling about "
+          "twice as much at a given eta as Eqs. 3.5-3.6 read literally (a rolling radius R1 + R2 instead of (R1 + R2)/2 "
+          "would do it; the code is not available to check). If that is the cause, the same factor must also bring "
+          "the runouts, which at eta = 0.1 exceed Lube et al. (2005) by 15-35%% for a >= 3.3, to Lube, whom the thesis's "
+          "T1 series matches. Same pass bands as the series (runout 30%%, height 25%%). %d runs, %.0f CPU s.",
+          shrink, CALIB_ETA, NA * ns, cpu);
+  FILE *fr = fopen(vr_csv_path(csvp, sizeof csvp, "collapse_calib"), "w");
+  if (fr) fprintf(fr, "a,runout,runout_lo,runout_hi,height,height_lo,height_hi,runout_eta01,height_eta01\n");
+  static cc_result q[NSEED_MAX], q1[NSEED_MAX];
+  double e2 = 0, e1 = 0;
+  int nbig = 0;
+  for (int ia = 0; ia < NA; ia++) {
+    for (int s = 0; s < ns; s++) q[s] = Res[Jc[ia * ns + s]];
+    double am, alo, ahi, rm, rlo, rhi, hm, hlo, hhi, r1 = NAN, h1 = NAN, x, y, wall = 0;
+    mean_range(q, ns, 1, 2, &am, &alo, &ahi);
+    mean_range(q, ns, 1, 0, &rm, &rlo, &rhi);
+    mean_range(q, ns, 1, 1, &hm, &hlo, &hhi);
+    if (Js) {
+      for (int s = 0; s < ns; s++) q1[s] = Res[Js[ia * ns + s]];
+      mean_range(q1, ns, 1, 0, &r1, &x, &y);
+      mean_range(q1, ns, 1, 1, &h1, &x, &y);
+    }
+    for (int s = 0; s < ns; s++) wall += q[s].cpu;
+    double lh = cc_lube_height(am), llo = cc_lube_runout_lo(am), lhi = cc_lube_runout_hi(am);
+    double ref = rm < llo ? llo : rm > lhi ? lhi : rm, err = (rm - ref) / ref;
+    if (A_LIST[ia] >= 3) {
+      double ref1 = r1 < llo ? llo : r1 > lhi ? lhi : r1;
+      e2 += fabs(err), e1 += fabs((r1 - ref1) / ref1), nbig++;
+    }
+    if (fr) fprintf(fr, "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f\n", am, rm, rlo, rhi, hm, hlo, hhi, r1, h1);
+    char qn[96], rs[128];
+    snprintf(qn, sizeof qn, "eta = %.1f: (L_f-L0)/L0 at a = %.2f", CALIB_ETA, am);
+    snprintf(rs, sizeof rs, "%.2f (%.2f-%.2f, sd %.2f)", rm, rlo, rhi, sdev(q, ns, 1, 0));
+    if (llo != lhi) snprintf(b2, sizeof b2, "%.2f-%.2f (band)", llo, lhi);
+    else snprintf(b2, sizeof b2, "%.2f", llo);
+    snprintf(b1, sizeof b1, "approx. %s", b2);
+    snprintf(note, sizeof note, "%d seeds, L0 = %.1f D10, %zu grains; eta = 0.1 on the same columns: %.2f", ns,
+             q[0].L0 / CC_D10, q[0].n_grains, r1);
+    vr_row(&R, EXP_C, qn, rs, b1, b2, fmt(b3, sizeof b3, "%+.0f%%", 100 * err), wall,
+           fabs(err) <= 0.30 ? VR_PASS : VR_FAIL, note);
+    snprintf(qn, sizeof qn, "eta = %.1f: H_f/L0 at a = %.2f", CALIB_ETA, am);
+    snprintf(rs, sizeof rs, "%.2f (%.2f-%.2f, sd %.2f)", hm, hlo, hhi, sdev(q, ns, 1, 1));
+    snprintf(b1, sizeof b1, "approx. %.2f", lh);
+    snprintf(note, sizeof note, "eta = 0.1 on the same columns: %.2f", h1);
+    vr_row(&R, EXP_C, qn, rs, b1, fmt(b2, sizeof b2, "%.2f", lh), fmt(b3, sizeof b3, "%+.0f%%", 100 * (hm - lh) / lh),
+           0, fabs(hm - lh) / lh <= 0.25 ? VR_PASS : VR_FAIL, note);
+  }
+  if (fr) fclose(fr);
+  if (Js && nbig) {
+    snprintf(b1, sizeof b1, "%.0f%% at eta = %.1f, %.0f%% at eta = 0.1", 100 * e2 / nbig, CALIB_ETA, 100 * e1 / nbig);
+    vr_row(&R, EXP_C, "mean |runout error| against Lube, a >= 3.3", b1, "T1 matches Lube", "0", "—", 0,
+           e2 < e1 ? VR_PASS : VR_FAIL,
+           "pass if eta = 0.2 is closer to Lube than eta = 0.1 over a = 3.3, 5 and 10 (the seed means); the hypothesis "
+           "that one factor 2 in eta maps our rolling resistance onto the thesis's");
+  }
+  vr_plot(&R, EXP_C, "collapse_calib",
+          "Normalized runout and deposit height against a at eta = 0.2 (mean, min-max of the seeds) and at eta = 0.1 "
+          "(the series), with Lube et al. (2005)");
+  return vr_close(&R);
+}
+
 static int part_scale(const size_t *J10, const int *n10, const size_t *J33, const int *n33, int do10, int do33, size_t jw,
                       size_t je) {
   vr_report R;
@@ -580,14 +658,15 @@ int main(void) {
   if (!(shrink >= 0.3 && shrink <= 1.0)) shrink = 1.0;
   const int ns = env_int("GRANULA_COLLAPSE_SEEDS", 2, 1, NSEED_MAX), nss = env_int("GRANULA_COLLAPSE_SIZE_SEEDS", 3, 1, NSEED_MAX);
   const int ne = ns < 2 ? ns : 2;
+  const int do_calib = part_on("calib");
   const int do_series = part_on("series"), do_effects = part_on("effects"), do_size = part_on("size"), do_scale = part_on("scale");
   const char *sa = getenv("GRANULA_COLLAPSE_SCALE_A");
   const int do10 = !sa || !*sa || strstr(sa, "10") != NULL, do33 = !sa || !*sa || strstr(sa, "3.3") != NULL;
   static char energy[512], flux[512], fluxprof[512], fronts[NA][512], depa[NA][512];
-  size_t Jser[NA * NSEED_MAX], J00[NSEED_MAX], J03[NSEED_MAX], Jsz[NSL * NSEED_MAX], J10[2 * NW10], J33[2 * NW33], je1 = 0, je10 = 0, jw10 = 0, je10x = 0;
+  size_t Jcal[NA * NSEED_MAX], Jser[NA * NSEED_MAX], J00[NSEED_MAX], J03[NSEED_MAX], Jsz[NSL * NSEED_MAX], J10[2 * NW10], J33[2 * NW33], je1 = 0, je10 = 0, jw10 = 0, je10x = 0;
   int n10[NW10], n33[NW33];
   /* the series: always built when the effects need its a = 3.3 runs */
-  if (do_series || do_effects)
+  if (do_series || do_effects || do_calib)
     for (int ia = 0; ia < NA; ia++)
       for (int s = 0; s < ns; s++) {
         cc_params p = base_params(A_LIST[ia], fmax(4.0, shrink * L0_LIST[ia]), seed_k(s));
@@ -605,6 +684,13 @@ int main(void) {
           }
         }
         Jser[ia * ns + s] = add_job(&p);
+      }
+  if (do_calib)
+    for (int ia = 0; ia < NA; ia++)
+      for (int s = 0; s < ns; s++) {
+        cc_params p = base_params(A_LIST[ia], fmax(4.0, shrink * L0_LIST[ia]), seed_k(s));
+        p.eta = CALIB_ETA;
+        Jcal[ia * ns + s] = add_job(&p);
       }
   if (do_effects) {
     for (int s = 0; s < ne; s++) {
@@ -685,5 +771,6 @@ int main(void) {
   if (do_effects) fails |= part_effects(&Jser[3 * ns], J00, J03, ne, je1, je10);
   if (do_size) fails |= part_size(Jsz, nss);
   if (do_scale) fails |= part_scale(J10, n10, J33, n33, do10, do33, jw10, je10x);
+  if (do_calib) fails |= part_calib(Jcal, Jser, ns, shrink);
   return fails ? 1 : 0;
 }

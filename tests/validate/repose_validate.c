@@ -5,7 +5,8 @@
  * slice 10 mm deep (about 4 grains; the thesis gives no depth for this
  * model) at 100 g (ERRATA 8: the deposit depends on g only through
  * [eps] = rho g H (1 - n) D / K_n, 6e-6 here; time scales as sqrt(H/g)).
- * eta = 0.1 (thesis 31.3 deg) and eta = 0 (free rolling: lower), two
+ * eta = 0.1 (thesis 31.3 deg), eta = 0 (free rolling: lower) and eta = 0.2
+ * (the triaxial calibration, docs/scene-triaxial-repose.md section 4), two
  * seeds each, two runs at a time in forked processes.
  *
  * Tolerances (not loosened to make a row pass):
@@ -28,7 +29,11 @@
 #include "report.h"
 #include "scene_common.h"
 
-enum { NRUN = 4 };
+enum { NRUN = 6 };
+/* runs 0-1: eta = 0.1, 2-3: eta = 0, 4-5: eta = 0.2 (the value at which the
+ * triaxial tests reproduce the thesis's eta = 0.1 angles) */
+static const double ETA_RUN[NRUN] = {0.1, 0.1, 0.0, 0.0, 0.2, 0.2};
+static int eta_class(int i) { return i < 2 ? 1 : i < 4 ? 0 : 2; }
 
 static sc_repose_params P[NRUN];
 static char csv[NRUN][512];
@@ -89,9 +94,9 @@ int main(int argc, char **argv) {
   for (int i = 0; i < NRUN; i++) {
     char name[64];
     P[i] = defaults();
-    P[i].eta = i < 2 ? 0.1 : 0.0;
+    P[i].eta = ETA_RUN[i];
     P[i].seed = (uint64_t)(97 + 10 * (i % 2 + 1));
-    snprintf(name, sizeof name, "repose_eta%s_s%d", i < 2 ? "01" : "0", i % 2 + 1);
+    snprintf(name, sizeof name, "repose_eta%s_s%d", i < 2 ? "01" : i < 4 ? "0" : "02", i % 2 + 1);
     P[i].csv = vr_csv_path(csv[i], sizeof csv[i], name);
   }
   sc_repose_result R[NRUN];
@@ -115,11 +120,11 @@ int main(int argc, char **argv) {
           "the profile); the mean slope between 20%% and 80%% is given in the notes.  Total wall time %.0f s for %d runs "
           "(2 at a time).",
           R[0].n, (long long)R[0].nfloor, P[0].t_max, wall, NRUN);
-  double mean[2] = {0, 0}, lo[2] = {1e9, 1e9}, hi[2] = {-1e9, -1e9}, w[2] = {0, 0};
-  int cnt[2] = {0, 0};
+  double mean[3] = {0, 0, 0}, lo[3] = {1e9, 1e9, 1e9}, hi[3] = {-1e9, -1e9, -1e9}, w[3] = {0, 0, 0};
+  int cnt[3] = {0, 0, 0};
   char a[128], b[128], c[128], note[512];
   for (int i = 0; i < NRUN; i++) {
-    int e = i < 2 ? 1 : 0;
+    int e = eta_class(i);
     if (!ok[i]) {
       vr_row(&rep, E, FMT(c, "angle of repose, eta = %.1f, seed %d", P[i].eta, i % 2 + 1), "run failed", "—", "—", "—", 0,
              VR_FAIL, "the run did not finish");
@@ -133,13 +138,13 @@ int main(int argc, char **argv) {
              r->angle_check, r->t_end - P[i].t_window, r->height, r->column_height, r->front,
              r->settled ? FMT(a, "at rest at t = %.3f s (kinetic energy %.1e of its peak)", r->t_end, r->ke_end / r->ke_peak)
                         : FMT(a, "NOT at rest at t = %.3f s (kinetic energy %.1e of its peak)", r->t_end, r->ke_end / r->ke_peak));
-    vr_row(&rep, E, c, FMT(a, "%.1f°", r->angle), e ? "31.3°" : "below eta = 0.1", "—",
-           e ? FMT(b, "%+.1f°", r->angle - 31.3) : "—", r->wall, still ? VR_FAIL : VR_INFO, note);
+    vr_row(&rep, E, c, FMT(a, "%.1f°", r->angle), e == 1 ? "31.3°" : e == 2 ? "31.3° (eta = 0.1)" : "below eta = 0.1",
+           "—", e ? FMT(b, "%+.1f°", r->angle - 31.3) : "—", r->wall, still ? VR_FAIL : VR_INFO, note);
     mean[e] += r->angle, cnt[e]++, w[e] += r->wall;
     if (r->angle < lo[e]) lo[e] = r->angle;
     if (r->angle > hi[e]) hi[e] = r->angle;
   }
-  for (int e = 0; e < 2; e++) mean[e] = cnt[e] ? mean[e] / cnt[e] : NAN;
+  for (int e = 0; e < 3; e++) mean[e] = cnt[e] ? mean[e] / cnt[e] : NAN;
   if (cnt[1])
     vr_row(&rep, E, "angle of repose, eta = 0.1 (mean of seeds)", FMT(a, "%.1f° (%.1f-%.1f, %d seeds)", mean[1], lo[1], hi[1], cnt[1]),
            "31.3°", "31° coarse quartz sand (Lube et al. 2005)", FMT(b, "%+.1f°", mean[1] - 31.3), w[1],
@@ -147,6 +152,12 @@ int main(int argc, char **argv) {
   if (cnt[0] && cnt[1])
     vr_row(&rep, E, "eta = 0 minus eta = 0.1 (seed means)", FMT(a, "%+.1f°", mean[0] - mean[1]), "< 0 (Fig. 4-11)", "—",
            "—", w[0] + w[1], mean[0] < mean[1] ? VR_PASS : VR_FAIL, FMT(c, "eta = 0: %.1f° (%.1f-%.1f)", mean[0], lo[0], hi[0]));
+  if (cnt[2])
+    vr_row(&rep, E, "angle of repose, eta = 0.2 (mean of seeds)",
+           FMT(a, "%.1f° (%.1f-%.1f, %d seeds)", mean[2], lo[2], hi[2], cnt[2]), "31.3° (eta = 0.1)", "—",
+           FMT(b, "%+.1f°", mean[2] - 31.3), w[2], fabs(mean[2] - 31.3) <= 5 ? VR_PASS : VR_FAIL,
+           FMT(note, "tolerance ±5° (as eta = 0.1); the test of the hypothesis that the thesis's eta = 0.1 is our 0.2 "
+                  "(triaxial_calib, collapse_calib): eta = 0.1 here gives %.1f°", mean[1]));
   /* profiles for the plot: one block per run */
   char path[512], line[256];
   FILE *f = fopen(vr_csv_path(path, sizeof path, "repose_profile"), "w");
@@ -168,7 +179,7 @@ int main(int argc, char **argv) {
     }
     fclose(f);
     vr_plot(&rep, E, "repose_profile",
-            "Deposit surface profiles (contact points) after the collapse, eta = 0.1 and 0, two seeds each; the "
+            "Deposit surface profiles (contact points) after the collapse, eta = 0.1, 0 and 0.2, two seeds each; the "
             "dashed line has the thesis's 31.3°");
   }
   return vr_close(&rep);

@@ -177,8 +177,73 @@ static double f_nc(const sc_tx_result *r) { return r->n_prep; }
 static double f_slope(const sc_tx_result *r) { return r->dev_deps; }
 static double f_sd(const sc_tx_result *r) { return r->sd_sin_cv; }
 
+/* The thesis's eta = 0.1 angles at eta = 0.2 (docs/scene-triaxial-repose.md
+ * section 4): three dense seeds and a loose one at the main runs' rate.
+ * Its own report, triaxial_calib; `triaxial_validate calib` runs it alone. */
+static int calib(int nproc) {
+  const char *EC = "Triaxial tests at eta = 0.2 (the calibration)";
+  const double eta = 0.2;
+  job jobs[4];
+  int nj = 0;
+  static char csvs[4][512];
+  for (int s = 1; s <= 3; s++) {
+    char t[48], l[96];
+    snprintf(t, sizeof t, "triax_calib_dense_s%d", s);
+    snprintf(l, sizeof l, "dense 100 kPa eta 0.2 seed %d", s);
+    jobs[nj++] = mk(1, 100, 1000, (uint64_t)s, 30, eta, 2e-3, t, l);
+  }
+  jobs[nj++] = mk(0, 100, 1000, 1, 30, eta, 2e-3, "triax_calib_loose_s1", "loose 100 kPa eta 0.2 seed 1");
+  for (int i = 0; i < nj; i++) jobs[i].p.csv = vr_csv_path(csvs[i], sizeof csvs[i], jobs[i].tag);
+  double t0 = vr_now();
+  printf("triaxial calib: %d runs, %d at a time\n", nj, nproc);
+  run_jobs(jobs, nj, nproc);
+  double wall = vr_now() - t0, cpu = 0;
+  for (int i = 0; i < nj; i++) cpu += jobs[i].ok ? jobs[i].r.wall : 0;
+  vr_report rep;
+  vr_open(&rep, "triaxial_calib");
+  char a[160], b[160], note[400];
+  vr_text(&rep, EC,
+          "The main runs' set-up (1000 grains, dense and loose protocols, 100 kPa, I = 2e-3) with eta = 0.2 instead of "
+          "0.1. At eta = 0.1 our angles are 4-5 deg below the thesis's; a single eta = 0.2 run of the sweeps matched the "
+          "thesis's eta = 0.1 row. If the thesis's implementation resists rolling twice as much at a given eta (a rolling "
+          "radius R1 + R2 in Eq. 3.6 instead of (R1 + R2)/2 would), the thesis's eta = 0.1 is our 0.2, and the same "
+          "factor must hold in the collapse (collapse_calib) and the angle of repose. Tolerance: the seed mean within "
+          "2 deg of the thesis (the seed sd is about 1 deg: 2 deg is 3.5 standard errors of a 3-seed mean). %d runs, "
+          "%.0f s wall (%d at a time).",
+          nj, wall, nproc);
+  int idx[3] = {0, 1, 2}, bad = 0;
+  double mp, sp, mc, sc, x, y;
+  int ns = stats(jobs, idx, 3, f_pk, &mp, &sp);
+  stats(jobs, idx, 3, f_cv, &mc, &sc);
+  if (ns == 3) {
+    stats(jobs, idx, 3, f_pklw, &x, &y);
+    snprintf(note, sizeof note, "dense, 3 seeds; LW interior %.1f ± %.1f°; eta = 0.1 gives 37.5 ± 1.0° (main runs)", x, y);
+    vr_row(&rep, EC, "phi_peak at eta = 0.2", FMT(a, "%.1f ± %.1f° (3 seeds)", mp, sp), "41.4° (eta = 0.1)", "—",
+           FMT(b, "%+.1f°", mp - 41.4), cpu, fabs(mp - 41.4) <= 2 ? VR_PASS : VR_FAIL, note);
+    stats(jobs, idx, 3, f_cvlw, &x, &y);
+    snprintf(note, sizeof note, "dense, 3 seeds, mean over 20-25%% strain; LW interior %.1f ± %.1f°; eta = 0.1 gives 27.5 ± 1.2°", x, y);
+    vr_row(&rep, EC, "phi_cv at eta = 0.2", FMT(a, "%.1f ± %.1f° (3 seeds)", mc, sc), "32.6° (eta = 0.1)",
+           "32-34° quartz sand (thesis 4.3.1.2)", FMT(b, "%+.1f°", mc - 32.6), 0, fabs(mc - 32.6) <= 2 ? VR_PASS : VR_FAIL,
+           note);
+  } else
+    bad = 1;
+  if (jobs[3].ok) {
+    const sc_tx_result *r = &jobs[3].r;
+    snprintf(note, sizeof note, "interior porosity %.3f; peak %.1f° at eps_a = %.3f; the same critical state as the dense "
+             "samples within 2° (thesis Fig. 4-4)", r->n_interior, r->phi_peak, r->eps_peak);
+    vr_row(&rep, EC, "phi_cv loose at eta = 0.2", FMT(a, "%.1f°", r->phi_cv), "32.6° (eta = 0.1)", "—",
+           FMT(b, "%+.1f°", r->phi_cv - 32.6), r->wall, ns == 3 && fabs(r->phi_cv - mc) <= 2 ? VR_PASS : VR_FAIL, note);
+  } else
+    bad = 1;
+  for (int i = 0; i < nj; i++)
+    if (!jobs[i].ok) vr_row(&rep, EC, jobs[i].label, "run failed", "—", "—", "—", 0, VR_FAIL, "the run did not finish");
+  return vr_close(&rep) || bad;
+}
+
 int main(int argc, char **argv) {
   if (argc > 1 && !strcmp(argv[1], "one")) return one(argc, argv);
+  if (argc > 1 && !strcmp(argv[1], "calib"))
+    return calib(getenv("GRANULA_VALIDATE_JOBS") ? atoi(getenv("GRANULA_VALIDATE_JOBS")) : 2);
   const char *E = "Drained triaxial tests (Ch. 4.3.1)", *EN = "Triaxial tests: numerical checks",
              *ES = "Triaxial sweeps in theta and eta (Tables 4-2, 4-3)";
   const double I_main = 2e-3, I_sweep = 5e-3;
@@ -532,5 +597,7 @@ int main(int argc, char **argv) {
            FMT(a, "%+.1f° / %+.1f°", f5->phi_peak - R0->phi_peak, f5->phi_cv - R0->phi_cv), "—", "—", "—", f5->wall,
            VR_INFO, "the same sample sheared 2.5x faster: the sweeps' bias from their higher rate");
   }
-  return vr_close(&rep);
+  int rc = vr_close(&rep);
+  if (!smoke) rc |= calib(nproc);
+  return rc;
 }
