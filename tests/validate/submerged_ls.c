@@ -13,6 +13,7 @@
  *   LS_FRICTIONLESS 1 (default): deposit the dense column with zero friction and rolling resistance
  *                   (n = 0.35, thesis 0.34); 0: with the real ones (n = 0.41)
  *   LS_MU, LS_CG    fluid viscosity (0.1 Pa s) and coarse-graining factor alpha (100): the permeability
+ *   LS_ETA          rolling coefficient eta (0.1; 0.2 is the triaxial calibration, docs/scene-triaxial-repose.md 7)
  *   LS_TMAX         end of the runs, T = t (g/H0)^(1/2) (30)
  *   LS_TAG          suffix of the report file <out>/submerged_ls<tag>.tsv (default none)
  * The prepared columns are cached in <out>/submerged_ls_prep_*.chk. */
@@ -32,7 +33,7 @@ static sm_params ls_params(int loose, uint64_t seed, const char *csv) {
   P.name = loose ? "LS1 loose" : "LS2 dense";
   P.psd_table = 0, P.dmin = 1.8, P.dmax = 3.8;          /* parcels, uniform in diameter (Ch. 7.6) */
   P.kn = env_d("LS_KN", 1.2e8), P.ks = 0.9 * P.kn;
-  P.rho_s = 2650, P.theta_deg = 30, P.beta = 1, P.eta = 0.1, P.g = 9.81;
+  P.rho_s = 2650, P.theta_deg = 30, P.beta = 1, P.eta = env_d("LS_ETA", 0.1), P.g = 9.81;
   P.L0 = 50, P.a = 3, P.ny_pitch = 3, P.xmax_factor = 14, P.seed = seed;
   P.loose = loose, P.dense_from_loose = !loose, P.n_loose = 0.49;
   P.prep_frictionless = !loose && env_d("LS_FRICTIONLESS", 1) != 0; /* dense: n = 0.35 (thesis 0.34) instead of 0.41 */
@@ -43,8 +44,10 @@ static sm_params ls_params(int loose, uint64_t seed, const char *csv) {
   P.cells_y = 1, P.depth_factor = 1.4, P.smoothing = 0.5;
   P.T_min = 8, P.T_max = env_d("LS_TMAX", 30), P.T_sample = 0.25;
   P.csv = csv, P.verbose = 1;
-  snprintf(prep_path[loose], sizeof prep_path[loose], "%s/submerged_ls_prep_%s_%llu_kn%.3g_f%d.chk", vr_outdir(),
-           loose ? "loose" : "dense", (unsigned long long)seed, P.kn, P.prep_frictionless);
+  char etatag[32] = ""; /* the thesis's eta = 0.1 keeps the cache names of earlier runs */
+  if (P.eta != 0.1) snprintf(etatag, sizeof etatag, "_eta%.3g", P.eta);
+  snprintf(prep_path[loose], sizeof prep_path[loose], "%s/submerged_ls_prep_%s_%llu_kn%.3g_f%d%s.chk", vr_outdir(),
+           loose ? "loose" : "dense", (unsigned long long)seed, P.kn, P.prep_frictionless, etatag);
   P.prep_cache = prep_path[loose];
   return P;
 }
@@ -89,6 +92,10 @@ static int ls2_only(uint64_t seed) {
   snprintf(prog, sizeof prog, "submerged_ls2_kn%.3g_dt%.3g_k%d_f%d_mu%.3g_cg%.3g_seed%llu", env_d("LS_KN", 1.2e8),
            env_d("LS_DT", 1e-3), (int)env_d("LS_SUBSTEPS", 2), (int)env_d("LS_FRICTIONLESS", 1), env_d("LS_MU", 0.1),
            env_d("LS_CG", 100), (unsigned long long)seed);
+  if (env_d("LS_ETA", 0.1) != 0.1) {
+    size_t k = strlen(prog);
+    snprintf(prog + k, sizeof prog - k, "_eta%.3g", env_d("LS_ETA", 0.1));
+  }
   snprintf(p2, sizeof p2, "%s/%s.dat", vr_outdir(), prog);
   snprintf(E, sizeof E, "LS2 dense study (docs/submerged.md): %s", prog + 15);
   vr_report r;
@@ -143,7 +150,7 @@ int main(int argc, char **argv) {
 
   vr_text(&r, E,
           "Kept from LS1/LS2 (Appendix C): L0 = 50 m, H0 = 150 m (a = 3), parcels D uniform in [1.8, 3.8] m, "
-          "rho_s = 2650, tan 30, beta = 1, eta = 0.1, undamped, g = 9.81, fluid "
+          "rho_s = 2650, tan 30, beta = 1, eta = %.2g, undamped, g = 9.81, fluid "
           "1000 kg/m^3 and 0.1 Pa s, coarse-graining alpha = 100 (GRANULA_MAT_CG_FACTOR: the drag of alpha^3 grains "
           "of D/alpha at their own Reynolds number, Eq. 7.18, rather than the thesis's alpha = D/d multiplier, "
           "Eq. 7.20), so the groups of Ch. 7.3 are the thesis's except [eps]: a, [rho] = 2.65, [S] = H0/D10 = %.0f (thesis 80), "
@@ -170,7 +177,7 @@ int main(int argc, char **argv) {
           "deposition it was 0.410), deposited from a 1.45 H0 loose prism under the buoyant weight "
           "ramped up over 12 tau (a free fall onto the base with these soft contacts overlaps beyond the guard). "
           "Floor grains are the largest 15%% of the size range (so that no grain wedges into the floor). Seed %llu.",
-          L.S, L.eps_char, D.eps_char, L.re_micro, L.W, (long long)L.ngrains, (long long)D.ngrains, L.h,
+          P1.eta, L.S, L.eps_char, D.eps_char, L.re_micro, L.W, (long long)L.ngrains, (long long)D.ngrains, L.h,
           (long long)L.ncells[0], (long long)L.ncells[1], (long long)L.ncells[2], L.n0, L.sig_base0, D.n0,
           (unsigned long long)seed);
   char a[64], b[64], e[64];
