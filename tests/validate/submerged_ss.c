@@ -16,6 +16,7 @@
  *   SS_TMAX      end of the submerged run, T = t (g/H0)^(1/2) (14)
  *   SS_DT        DEM step, s (1e-7)
  *   SS_SEED      the seed (instead of the argument)
+ *   SS_L0        study: the column width, mm (21.6; the thesis's SS2 column is 50)
  * The prepared dry column is cached in <out>/submerged_ss_prep_<seed>_<L0>_<a>.chk (the study runs
  * of one seed share it; delete it after changing the preparation). */
 #include "report.h"
@@ -240,23 +241,28 @@ static void ss1_case(vr_report *r, uint64_t seed) {
 static int study_case(uint64_t seed) {
   char tag[160], prog[200], pw[512];
   int cells = (int)env_d("SS_CELLS", 1), sub = (int)env_d("SS_SUBSTEPS", 100);
+  const double L0 = 1e-3 * env_d("SS_L0", 21.6);
   snprintf(tag, sizeof tag, "c%d_k%d_s%.3g_dt%.3g_T%.3g_seed%llu", cells, sub, env_d("SS_SMOOTH", 0.5),
            env_d("SS_DT", 1e-7), env_d("SS_TMAX", 14), (unsigned long long)seed);
+  if (L0 != 0.0216) {
+    size_t k = strlen(tag);
+    snprintf(tag + k, sizeof tag - k, "_L0%.3gmm", 1e3 * L0);
+  }
   snprintf(prog, sizeof prog, "submerged_ss_study_%s", tag);
   snprintf(pw, sizeof pw, "%s/%s.dat", vr_outdir(), prog);
   vr_report r;
   vr_open(&r, prog);
   char E[256];
   snprintf(E, sizeof E, "SS2 pore-pressure study (docs/submerged.md): %s", tag);
-  sm_params P = ss_params(1, seed, pw, 3.3, 0.0216, 0);
+  sm_params P = ss_params(1, seed, pw, 3.3, L0, 0);
   sm_result S;
   if (sm_run(&P, &S)) {
     vr_row(&r, E, "run", "failed", "—", "—", "—", S.wall, VR_FAIL, "a stepping call failed (stderr)");
     return vr_close(&r);
   }
-  vr_text(&r, E, "SS2 submerged only, h = %.2f mm (%lld x %lld x %lld cells), smoothing %.2f mm, fluid step %.2g s, DEM step %.2g s.",
-          1e3 * S.h, (long long)S.ncells[0], (long long)S.ncells[1], (long long)S.ncells[2], 1e3 * P.smoothing * S.h,
-          P.dt * P.substeps, P.dt);
+  vr_text(&r, E, "SS2 submerged only, L0 = %.1f mm (%lld grains, [S] = %.0f), h = %.2f mm (%lld x %lld x %lld cells), smoothing %.2f mm, fluid step %.2g s, DEM step %.2g s.",
+          1e3 * L0, (long long)S.ngrains, S.S, 1e3 * S.h, (long long)S.ncells[0], (long long)S.ncells[1],
+          (long long)S.ncells[2], 1e3 * P.smoothing * S.h, P.dt * P.substeps, P.dt);
   char a[96];
   snprintf(a, sizeof a, "%+.3f / %+.3f", S.mass_max, S.mass_min);
   vr_row(&r, E, "excess u_e/p0 max / min at the samples (0.1 T), cells with grains", a, "≤ 0.04", "—", "—", S.wall, VR_INFO, "");
