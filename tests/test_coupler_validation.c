@@ -12,7 +12,10 @@
  *   - concurrent against sequential mode on the first 30 ms of that scene. */
 #include "check_util.h"
 
+#include <float.h>
+
 #include "validate/coupler_bed.h"
+#include "grid/grid_internal.h" /* the face velocities of the viscous term in momentum_balance */
 
 #define PI_ CP_PI
 
@@ -192,23 +195,48 @@ END_TEST
  * friction 0.5 so the wall also takes tangential impulse.  One DEM step per exchange, so the
  * wall impulse is read exactly: velocity Verlet kicks half a step with the force at each end
  * (src/particles/integrate.c), so J = sum dt (F_k-1 + F_k) / 2 with F_k the force the wall
- * exerts at the end of step k (minus granula_particles_wall_force).  Then
- *   P_p(t) + P_f(t) + P_pending - P(0) = M_p g t + m_f g t + J(t),
- * m_f = the fluid mass whose weight the grid applies: the whole fluid (GRANULA_GM_MASS: the
- * fluid free-falls through the periodic box and through the grains held on the wall) or none
- * (grid gravity 0: the fluid's weight balanced by a mean pressure gradient, the usual periodic
- * sedimentation set-up).  The scheme is exact action-reaction except for the exchange term
- * (docs/theory-coupling.md Sec. 5): the coupler's explicit beta_c u_c^old source and the grid's
- * implicit face term beta_f u_f^new (beta_f = n_f^2 (beta_W/n_W^2 + beta_E/n_E^2) / 2,
- * src/grid/momentum.c) do not cancel exactly where u changes or the porosity differs between
- * cells.  Bounded by
- *   B_d = (1 + (n_max/n_min)^2) sum_steps dt_f sum_c beta_c V_c max(|u_c,d^old|, |u_c,d^new|)
- * (each cell's beta |u| enters the face sums of its two faces with weight 1/2 each; beta_f is
- * at most (n_max/n_min)^2 times the mean of its cells'), which the test checks per component,
- * together with the size of the exchanged impulse the balance would miss if the reaction were
- * lost (I_fp = the particles' momentum change less gravity and wall, >> B in the weightless-fluid
- * case).  Returns the worst |residual| / B and |residual| / (M_p |g| t) over 10 checkpoints. */
-static void momentum_balance(int mode, int fluid_weight, double *worst_b, double *worst_g, double *ifp_over_b) {
+ * exerts at the end of step k (minus granula_particles_wall_force).  m_f = the fluid mass whose
+ * weight the grid applies: the whole fluid (GRANULA_GM_MASS: the fluid free-falls through the
+ * periodic box and through the grains held on the wall) or none (grid gravity 0: the fluid's
+ * weight balanced by a mean pressure gradient, the usual periodic sedimentation set-up).
+ *
+ * The discrete budget closes exactly (docs/theory-coupling.md Sec. 5):
+ *   P_p(t) + P_f(t) + P_pending - P(0) = (M_p + m_f) g t + J(t) + R_x + R_p + R_v + R_d,
+ * every term computed independently of the momenta:
+ *   R_x = sum_steps dt V sum_c beta_c (u_c^old - u_c^new), the semi-implicit exchange's
+ *         stabilisation -beta_f (u_f^new - u_f^old) on the faces, beta_f = (beta_W + beta_E)/2
+ *         (src/grid/momentum.c, coupled mode), whose face sum on periodic axes is exactly this
+ *         sum over the cell-centred velocities (the mean of the two faces) of granula_grid_get.
+ *         It vanishes wherever u is steady and does not accumulate (by parts it is
+ *         dt V sum_c [beta^1 u^0 - beta^N u^N + sum_k (beta^k+1 - beta^k) u^k]);
+ *   R_p = dt sum_p (F_ext,p(0) - F_ext,p(t)): the pressure force -V_p grad p of the next interval,
+ *         which the fluid has already received (its -n_f grad p on the faces and the particles'
+ *         -(1 - n_c) grad p of the same time level sum to sum_f (p_E - p_W) = 0);
+ *   R_v = sum_steps dt V sum_f n_f mu lap(u)_f: the fluid's viscous term n mu lap u (Zhao thesis
+ *         Eq. 3.42) is not in divergence form where n varies; the particle model (Eq. 3.9: drag and
+ *         -V_p grad p) takes no viscous share (the face velocities are read from grid_internal.h);
+ *   R_d = sum_steps sum_p [m_p dv_p - c_p (u_p dt - dx_p) - F_ext,p dt - m_p g dt] - dJ: the DEM's
+ *         exact drag relaxation kicks the contact forces with (1 - e^-x)/x, x = c dt/(2m), instead
+ *         of 1, so during impacts the displacement-based impulse c (u dt - dx) that the coupler
+ *         hands the fluid differs slightly from the grain's momentum change (src/particles).
+ * Before the fix of the exchange term (the coupler added beta_c u_c^old in the cells while the
+ * grid took beta_f = n_f^2 (beta_W/n_W^2 + beta_E/n_E^2)/2 implicitly) the budget had a further
+ * term ~ sum (beta_mean - beta_f) u, 3% of the exchanged impulse with the fluid weight on.
+ * Tolerance of the closure: rounding, 2000 eps S, S = |P_f| + |P_p| + (M_p + m_f)|g| t + |J| +
+ * sum |R| (every momentum and every R is updated in <= 2000 steps, each rounding at most ~eps of
+ * S; measured <= 1.8e-13 S = 0.4 of it), plus 1e-9 I_fp for the PISO splitting error (the last
+ * corrector leaves the neighbour values one iterate behind, docs/theory-fluid.md Sec. 2), which
+ * arises when the fluid starts moving (measured 4.4e-11 I_fp at 2 ms, then constant).  That
+ * tolerance is > 3000 times below the smallest R (R_d ~ 4e-6 I_fp): leaving out any term of the
+ * budget fails the check.  Returns the worst |closure| / tolerance, the worst |residual|
+ * (without the four R) over the exchanged impulse I_fp (the particles' momentum change less
+ * gravity and wall: what a lost fluid reaction would leave in the balance), the largest |R|
+ * of each kind over I_fp, and the smallest I_fp / tolerance, over 10 checkpoints, per component. */
+typedef struct {
+  double closure, raw, rg, rx, rp, rv, rd, ifp_over_tol;
+} mbal;
+
+static void momentum_balance(int mode, int fluid_weight, mbal *out) {
   granula_ctx *ctx = gr_ctx();
   granula_particles *ps;
   granula_grid *g;
@@ -216,7 +244,7 @@ static void momentum_balance(int mode, int fluid_weight, double *worst_b, double
   int mat, wall;
   const int64_t nc[3] = {4, 4, 4};
   const double lo[3] = {0, 0, 0}, hi[3] = {0.02, 0.02, 0.02}, g3[3] = {1.5, -0.8, -9.81}, g0[3] = {0, 0, 0};
-  const double dt = 1e-5, vcell = 0.005 * 0.005 * 0.005;
+  const double dt = 1e-5, vcell = 0.005 * 0.005 * 0.005, L = 0.02;
   const int per[3] = {1, 1, 1}, NP = 12, NC = 64;
   GR_OK(ctx, granula_particles_create(ctx, &ps));
   GR_OK(ctx, granula_particles_add_material(ps, &mat));
@@ -234,7 +262,7 @@ static void momentum_balance(int mode, int fluid_weight, double *worst_b, double
   GR_OK(ctx, granula_grid_set_fluid(g, 1000, 1e-3));
   GR_OK(ctx, granula_grid_set_gravity(g, fluid_weight ? g3 : g0));
   for (int f = 0; f < 6; f++) GR_OK(ctx, granula_grid_set_bc(g, f, GRANULA_BC_PERIODIC, NULL));
-  double pos[3 * 12], vel[3 * 12], rad[12], mp = 0;
+  double pos[3 * 12], vel[3 * 12], rad[12], mass[12], mp = 0;
   int mats[12];
   for (int p = 0; p < NP; p++) {
     pos[3 * p] = 0.0025 + 0.005 * (p % 4) + 0.0007 * p;
@@ -242,48 +270,90 @@ static void momentum_balance(int mode, int fluid_weight, double *worst_b, double
     pos[3 * p + 2] = 0.0055 + 0.004 * (p / 8) + 0.0002 * (p % 3);
     vel[3 * p] = 0.03 * (1 + p % 3), vel[3 * p + 1] = -0.02 * (p % 2), vel[3 * p + 2] = -0.05 - 0.01 * (p % 4);
     rad[p] = 0.8e-3 + 0.05e-3 * (p % 5), mats[p] = mat;
-    mp += 2650 * 4.0 / 3.0 * PI_ * rad[p] * rad[p] * rad[p];
+    mass[p] = 2650 * 4.0 / 3.0 * PI_ * rad[p] * rad[p] * rad[p];
+    mp += mass[p];
   }
   GR_OK(ctx, granula_particles_add(ps, (size_t)NP, pos, vel, rad, mats, NULL));
   GR_OK(ctx, granula_coupler_create(ctx, ps, g, &c));
   GR_OK(ctx, granula_coupler_set_substeps(c, 1));
   GR_OK(ctx, granula_coupler_set_mode(c, mode));
-  double p0[3], f0[3], mf, uo[3 * 64], un[3 * 64], be[64], por[64];
+  double p0[3], f0[3], mf, uo[3 * 64], un[3 * 64], be[64];
   GR_OK(ctx, granula_coupler_update(c));
   GR_OK(ctx, granula_particles_measure(ps, GRANULA_M_MOMENTUM, p0));
   GR_OK(ctx, granula_grid_measure(g, GRANULA_GM_MOMENTUM, f0));
   GR_OK(ctx, granula_grid_measure(g, GRANULA_GM_MASS, &mf));
   if (!fluid_weight) mf = 0;
-  double J[3] = {0, 0, 0}, fprev[3] = {0, 0, 0}, Bs[3] = {0, 0, 0}, t = 0;
-  *worst_b = *worst_g = 0, *ifp_over_b = 1e300;
+  /* per-particle state before a step: drag coefficient, drag velocity, position, velocity, F_ext */
+  double cb[12], ub[36], xb[36], vb[36], fb[36], xa[36], va[36], fe0[3] = {0, 0, 0};
+  GR_OK(ctx, granula_particles_get(ps, GRANULA_P_EXTERNAL_FORCE, 0, NP, fb));
+  for (int p = 0; p < NP; p++)
+    for (int d = 0; d < 3; d++) fe0[d] += fb[3 * p + d];
+  double J[3] = {0, 0, 0}, fprev[3] = {0, 0, 0}, Rx[3] = {0, 0, 0}, Rv[3] = {0, 0, 0}, Rd[3] = {0, 0, 0}, t = 0;
+  memset(out, 0, sizeof *out);
+  out->ifp_over_tol = 1e300;
   GR_OK(ctx, granula_grid_get(g, GRANULA_G_VELOCITY, uo));
   const int nsteps = 2000;
   for (int k = 1; k <= nsteps; k++) {
+    GR_OK(ctx, granula_particles_get(ps, GRANULA_P_DRAG_COEFF, 0, NP, cb));
+    GR_OK(ctx, granula_particles_get(ps, GRANULA_P_DRAG_VELOCITY, 0, NP, ub));
+    GR_OK(ctx, granula_particles_get(ps, GRANULA_P_POSITION, 0, NP, xb));
+    GR_OK(ctx, granula_particles_get(ps, GRANULA_P_VELOCITY, 0, NP, vb));
+    GR_OK(ctx, granula_particles_get(ps, GRANULA_P_EXTERNAL_FORCE, 0, NP, fb));
     GR_OK(ctx, granula_coupler_step(c, 1));
     double fw[3];
     GR_OK(ctx, granula_particles_wall_force(ps, wall, fw));
-    for (int d = 0; d < 3; d++) J[d] += -0.5 * dt * (fw[d] + fprev[d]), fprev[d] = fw[d];
+    GR_OK(ctx, granula_particles_get(ps, GRANULA_P_POSITION, 0, NP, xa));
+    GR_OK(ctx, granula_particles_get(ps, GRANULA_P_VELOCITY, 0, NP, va));
+    for (int d = 0; d < 3; d++) {
+      double dj = -0.5 * dt * (fw[d] + fprev[d]), rd = -dj;
+      for (int p = 0; p < NP; p++) {
+        double dx = xa[3 * p + d] - xb[3 * p + d];
+        dx -= L * floor(dx / L + 0.5); /* a crossing of the periodic face */
+        rd += mass[p] * (va[3 * p + d] - vb[3 * p + d]) - cb[p] * (ub[3 * p + d] * dt - dx) - fb[3 * p + d] * dt -
+              mass[p] * g3[d] * dt;
+      }
+      Rd[d] += rd;
+      J[d] += dj, fprev[d] = fw[d];
+    }
     t += dt;
     GR_OK(ctx, granula_grid_get(g, GRANULA_G_VELOCITY, un));
     GR_OK(ctx, granula_grid_get(g, GRANULA_G_EXCHANGE, be));
-    GR_OK(ctx, granula_grid_get(g, GRANULA_G_POROSITY, por));
-    double nmin = 1, nmax = 0;
-    for (int q = 0; q < NC; q++) nmin = fmin(nmin, por[q]), nmax = fmax(nmax, por[q]);
     for (int d = 0; d < 3; d++)
-      for (int q = 0; q < NC; q++)
-        Bs[d] += (1 + nmax * nmax / (nmin * nmin)) * dt * be[q] * vcell * fmax(fabs(uo[3 * q + d]), fabs(un[3 * q + d]));
+      for (int q = 0; q < NC; q++) Rx[d] += dt * vcell * be[q] * (uo[3 * q + d] - un[3 * q + d]);
     memcpy(uo, un, sizeof un);
+    /* the grid's laminar viscous force n_f mu lap(u) on every (periodic: interior) face */
+    for (int d = 0; d < 3; d++)
+      for (int64_t kk = 1; kk <= nc[2]; kk++)
+        for (int64_t jj = 1; jj <= nc[1]; jj++)
+          for (int64_t ii = 1; ii <= nc[0]; ii++) {
+            const int64_t q = grid_idx(g, ii, jj, kk);
+            const double *u = g->u[d], nf = 0.5 * (g->por[q] + g->por[q - g->s[d]]);
+            double lap = 0;
+            for (int e = 0; e < 3; e++) lap += (u[q + g->s[e]] + u[q - g->s[e]] - 2 * u[q]) / (g->h[e] * g->h[e]);
+            Rv[d] += dt * vcell * nf * g->mu * lap;
+          }
     if (k % (nsteps / 10)) continue;
-    double p1[3], f1[3], pend[3];
+    double p1[3], f1[3], pend[3], fe1[3] = {0, 0, 0};
     GR_OK(ctx, granula_particles_measure(ps, GRANULA_M_MOMENTUM, p1));
     GR_OK(ctx, granula_grid_measure(g, GRANULA_GM_MOMENTUM, f1));
     GR_OK(ctx, granula_coupler_diagnostics(c, GRANULA_CDIAG_PENDING_MOMENTUM, pend));
+    GR_OK(ctx, granula_particles_get(ps, GRANULA_P_EXTERNAL_FORCE, 0, NP, fb));
+    for (int p = 0; p < NP; p++)
+      for (int d = 0; d < 3; d++) fe1[d] += fb[3 * p + d];
+    double ifp = 0; /* |I_fp|, what the fluid gave the particles */
+    for (int d = 0; d < 3; d++) ifp += (p1[d] - p0[d] - mp * g3[d] * t - J[d]) * (p1[d] - p0[d] - mp * g3[d] * t - J[d]);
+    ifp = sqrt(ifp);
     for (int d = 0; d < 3; d++) {
       const double res = p1[d] + f1[d] + pend[d] - p0[d] - f0[d] - (mp + mf) * g3[d] * t - J[d];
-      const double ifp = p1[d] - p0[d] - mp * g3[d] * t - J[d]; /* what the fluid gave the particles */
-      *worst_b = fmax(*worst_b, fabs(res) / (Bs[d] + 1e-12 * mp * 9.81 * t));
-      *worst_g = fmax(*worst_g, fabs(res) / (mp * 9.81 * t));
-      if (d == 2) *ifp_over_b = fmin(*ifp_over_b, fabs(ifp) / Bs[d]);
+      const double rp = dt * (fe0[d] - fe1[d]);
+      const double S = fabs(f1[d]) + fabs(p1[d]) + (mp + mf) * 9.81 * t + fabs(J[d]) + fabs(Rx[d]) + fabs(rp) +
+                       fabs(Rv[d]) + fabs(Rd[d]);
+      const double tol = nsteps * DBL_EPSILON * S + 1e-9 * ifp;
+      out->closure = fmax(out->closure, fabs(res - Rx[d] - rp - Rv[d] - Rd[d]) / tol);
+      out->raw = fmax(out->raw, fabs(res) / ifp), out->rg = fmax(out->rg, fabs(res) / (mp * 9.81 * t));
+      out->rx = fmax(out->rx, fabs(Rx[d]) / ifp), out->rp = fmax(out->rp, fabs(rp) / ifp);
+      out->rv = fmax(out->rv, fabs(Rv[d]) / ifp), out->rd = fmax(out->rd, fabs(Rd[d]) / ifp);
+      out->ifp_over_tol = fmin(out->ifp_over_tol, ifp / tol);
     }
   }
   double j2[3] = {J[0], J[1], J[2]};
@@ -296,25 +366,20 @@ static void momentum_balance(int mode, int fluid_weight, double *worst_b, double
 }
 
 START_TEST(momentum_balance_gravity_wall) {
-  static const char *name[2] = {"sequential", "concurrent"};
-  for (int m = 0; m < 2; m++) {
-    double wb, wg, ib;
-    momentum_balance(m ? GRANULA_COUPLE_CONCURRENT : GRANULA_COUPLE_SEQUENTIAL, 0, &wb, &wg, &ib);
-    printf("momentum balance, weightless fluid, %s: worst residual %.3g of the exchange-defect bound B, %.3g of M_p g t; "
-           "exchanged impulse %.0f B\n",
-           name[m], wb, wg, ib);
+  static const char *name[3] = {"weightless fluid, sequential", "weightless fluid, concurrent",
+                                "fluid weight on (free fall through the held grains), sequential"};
+  for (int m = 0; m < 3; m++) {
+    mbal b;
+    momentum_balance(m == 1 ? GRANULA_COUPLE_CONCURRENT : GRANULA_COUPLE_SEQUENTIAL, m == 2, &b);
+    printf("momentum balance, %s: closure %.3g of its tolerance; residual %.3g of the exchanged impulse |I_fp| (%.3g "
+           "of M_p g t), the terms: exchange lag %.3g, pressure lag %.3g, viscous %.3g, DEM relaxation %.3g; |I_fp| "
+           "%.3g tolerances\n",
+           name[m], b.closure, b.raw, b.rg, b.rx, b.rp, b.rv, b.rd, b.ifp_over_tol);
     fflush(stdout);
-    ck_assert_msg(wb <= 1, "%s: momentum residual %g of its bound", name[m], wb);
+    ck_assert_msg(b.closure <= 1, "%s: momentum budget off by %g of its rounding tolerance", name[m], b.closure);
     /* a lost or doubled fluid reaction would leave I_fp in the residual: the test sees it */
-    ck_assert_msg(ib > 10, "%s: exchanged impulse only %g of the bound", name[m], ib);
+    ck_assert_msg(b.ifp_over_tol > 1e3, "%s: exchanged impulse only %g of the tolerance", name[m], b.ifp_over_tol);
   }
-  double wb, wg, ib;
-  momentum_balance(GRANULA_COUPLE_SEQUENTIAL, 1, &wb, &wg, &ib);
-  printf("momentum balance, fluid weight on (free fall through the held grains; the fluid's gravity impulse is ~80 "
-         "M_p g t): worst residual %.3g of B, %.3g of M_p g t\n",
-         wb, wg);
-  fflush(stdout);
-  ck_assert_msg(wb <= 1, "fluid weight on: momentum residual %g of its bound", wb);
 }
 END_TEST
 

@@ -267,7 +267,9 @@ static int apply_forces(granula_coupler *c, const int64_t *fids, int64_t fnp) {
 }
 
 /* the reaction of the drag impulses of the interval just run: start state (ids0, pos0) with the
- * applied cp0, up0 and the weights w of the start positions, end state (ids, pos); into src / beta */
+ * applied cp0, up0 and the weights w of the start positions, end state (ids, pos); into src / beta:
+ *   src_c = sum_p W_pc c_p (dx_p/dt - u_p) / V_c = -sum_p W_pc I_p / (V_c dt),
+ *   beta_c = sum_p W_pc c_p / V_c (the coefficient of the grid's stabilisation) */
 static void reaction(granula_coupler *c, const granula__weights *w, double dt, double *src, double *beta) {
   memset(src, 0, (size_t)c->ncells * 3 * sizeof *src);
   memset(beta, 0, (size_t)c->ncells * sizeof *beta);
@@ -304,9 +306,10 @@ static void reaction(granula_coupler *c, const granula__weights *w, double dt, d
     }
   }
   for (int d = 0; d < 3; d++) c->last_imp[d] = imp[d];
-  /* implicit stabilisation: + beta u_old here, - beta u_new inside the fluid solve */
-  for (int64_t cell = 0; cell < c->ncells; cell++)
-    for (int d = 0; d < 3; d++) src[3 * cell + d] += beta[cell] * c->gu[3 * cell + d];
+  /* src is the reaction alone: the implicit stabilisation beta_f (u_f^old - u_f^new) is applied
+   * whole by the grid on its faces, the explicit half with the weights of the implicit one
+   * (grid_exchange_lagged, src/grid/grid_internal.h), so the two cancel wherever the fluid
+   * velocity does not change and the fluid receives exactly minus the impulses I_p */
 }
 
 static int fluid_step(granula_coupler *c, const double *src, const double *beta, double dt) {

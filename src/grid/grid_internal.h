@@ -85,6 +85,18 @@ struct granula_grid {
   double bflux[6];
 };
 
+/* The exchange term of a face (momentum.c).  Standalone, GRANULA_G_EXCHANGE has its public
+ * meaning: the face equation gets -beta_f u^new with beta_f = n_f^2 (beta_W/n_W^2 + beta_E/n_E^2)/2,
+ * the resistance for which a piecewise-uniform bed gives the exact Darcy drop across a porosity
+ * jump.  While a coupler borrows the grid (users > 0, granula__grid_use) beta is the coupler's
+ * linearisation of the drag reaction, whose value the coupler already gives in GRANULA_G_SOURCE
+ * (evaluated at the old fluid velocity): the face term is then the stabilisation
+ * -beta_f (u^new - u^old), which the grid completes itself with beta_f = (beta_W + beta_E)/2 (the
+ * row sums of the reaction's Jacobian), so that the explicit and implicit halves use one face
+ * weight, cancel exactly whenever u^new = u^old (a steady state, a uniform slip) and the fluid
+ * receives exactly minus the particles' drag impulses (docs/theory-coupling.md, Sec. 5 and 9). */
+static inline int grid_exchange_lagged(const granula_grid *g) { return g->users > 0; }
+
 static inline int64_t grid_idx(const granula_grid *g, int64_t i, int64_t j, int64_t k) {
   return i + g->N[0] * (j + g->N[1] * k);
 }

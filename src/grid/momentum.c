@@ -9,6 +9,10 @@
  *          beta_f = n_f^2 (beta_W / n_W^2 + beta_E / n_E^2) / 2
  *   a_nb = max(-F, 0) + D                          (implicit upwind + viscous)
  *   b    = rho n_f^old u^old / dt + n_f rho g + f_f + TVD deferred correction.
+ * While a coupler borrows the grid (grid_exchange_lagged, grid_internal.h) the exchange term is
+ * the coupler's stabilisation -beta_f (u - u^old): beta_f = (beta_W + beta_E) / 2 and
+ * b += beta_f u^old, so the coupler's explicit reaction in f is all the fluid keeps in a steady
+ * state.
  * The control-volume fluxes are averages of the cell-face fluxes, so the
  * momentum control volume satisfies the average of its two cells'
  * continuity equations and the convective fluxes telescope (momentum is
@@ -129,6 +133,7 @@ static void assemble_rows(void *arg, int64_t rb, int64_t re, int w) {
   const double rho = g->rho, idt = 1.0 / g->dt;
   const double *restrict por = g->por, *restrict poro = g->poro, *restrict uo = g->uo[d];
   const double *restrict beta = g->beta, *restrict src = g->src[d];
+  const int lag = grid_exchange_lagged(g);
   double *restrict ap = g->ap[d], *restrict bm = g->bm[d], *restrict an6 = g->an[d];
   for (int64_t r = rb; r < re; r++) {
     int64_t j, k;
@@ -138,12 +143,18 @@ static void assemble_rows(void *arg, int64_t rb, int64_t re, int w) {
       int64_t ijk[3] = {i, j, k};
       double nf = 0.5 * (por[c] + por[c - sd]), nfo = 0.5 * (poro[c] + poro[c - sd]);
       double F[6], an[6], db;
-      /* face resistance such that a piecewise-uniform bed gives the exact
-       * Darcy pressure drop n dp/dx = -beta u across a porosity jump */
-      double nw = por[c - sd], ne = por[c];
-      double betaf = nf * nf * 0.5 * (beta[c - sd] / (nw * nw) + beta[c] / (ne * ne));
+      /* standalone: the face resistance such that a piecewise-uniform bed gives the exact
+       * Darcy pressure drop n dp/dx = -beta u across a porosity jump; coupled: the mean, and
+       * its explicit half beta_f u^old here (grid_exchange_lagged) */
+      double betaf;
+      if (lag) betaf = 0.5 * (beta[c - sd] + beta[c]);
+      else {
+        double nw = por[c - sd], ne = por[c];
+        betaf = nf * nf * 0.5 * (beta[c - sd] / (nw * nw) + beta[c] / (ne * ne));
+      }
       double a = rho * nf * idt + betaf + nb_coeffs(g, d, c, ijk, nf, F, an, &db);
       double b = rho * nfo * uo[c] * idt + nf * rho * g->grav[d] + 0.5 * (src[c] + src[c - sd]) + db;
+      if (lag) b += betaf * uo[c];
       if (g->conv == GRANULA_CONV_VAN_LEER) b -= granula__conv_dc_cv(g, d, c, ijk, F, uo);
       ap[c] = a;
       bm[c] = b;
@@ -167,8 +178,11 @@ static void assemble_rows(void *arg, int64_t rb, int64_t re, int w) {
  * fluid at rest stays exactly hydrostatic.  (The adjacent face's a_P and
  * HbyA were copied before: a_P (u_adjacent - u_b) ~ rho n (u_a - u_b) / dt
  * then entered the boundary cell's pressure, see docs/theory-fluid.md §3.)
- * A single-cell axis has no adjacent face: X = Y = 0. */
+ * A single-cell axis has no adjacent face: X = Y = 0.  Coupled (grid_exchange_lagged) the
+ * exchange term is beta_cell (u_b - u_b^old): b gets beta_cell u_b^old, and X_a excludes the
+ * adjacent face's beta_f u_a^old as it excludes its source. */
 static inline double face_betaf(const granula_grid *g, int64_t c, int64_t sd) {
+  if (grid_exchange_lagged(g)) return 0.5 * (g->beta[c - sd] + g->beta[c]);
   double nw = g->por[c - sd], ne = g->por[c], nf = 0.5 * (nw + ne);
   return nf * nf * 0.5 * (g->beta[c - sd] / (nw * nw) + g->beta[c] / (ne * ne));
 }
@@ -321,6 +335,7 @@ void granula__mom_hbya(granula_grid *g) {
     if (nr) granula__parallel_for(g->ctx, nr, grid_grain(g->n[0]), hbya_rows, &J);
   }
   const int64_t *n = g->n, *s = g->s;
+  const int lag = grid_exchange_lagged(g);
   for (int d = 0; d < 3; d++) {
     if (g->periodic[d]) continue;
     int e1 = (d + 1) % 3, e2 = (d + 2) % 3;
@@ -339,13 +354,16 @@ void granula__mom_hbya(granula_grid *g) {
           }
           double nb = g->por[cell];
           double num = g->rho * g->poro[cell] * g->uo[d][c] / g->dt + nb * g->rho * g->grav[d] + g->src[d][cell];
+          if (lag) num += g->beta[cell] * g->uo[d][c];
           if (n[d] >= 2) {
-            /* X_a = a_P HbyA - (time, gravity and source parts of b) at the adjacent face */
+            /* X_a = a_P HbyA - (time, gravity, source and explicit exchange parts of b) at the
+             * adjacent face */
             int64_t ca = base + adj * s[d];
             double na = 0.5 * (g->por[ca] + g->por[ca - s[d]]), nao = 0.5 * (g->poro[ca] + g->poro[ca - s[d]]);
             double xa = g->bm[d][ca] + nb_sum(g, d, ca, g->u[d]) -
                         (g->rho * nao * g->uo[d][ca] / g->dt + na * g->rho * g->grav[d] +
                          0.5 * (g->src[d][ca] + g->src[d][ca - s[d]]));
+            if (lag) xa -= face_betaf(g, ca, s[d]) * g->uo[d][ca];
             num += xa;
           }
           g->hb[d][c] = num / g->ap[d][c];
