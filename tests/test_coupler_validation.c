@@ -208,7 +208,7 @@ END_TEST
  *         (src/grid/momentum.c, coupled mode), whose face sum on periodic axes is exactly this
  *         sum over the cell-centred velocities (the mean of the two faces) of granula_grid_get.
  *         It vanishes wherever u is steady and does not accumulate (by parts it is
- *         dt V sum_c [beta^1 u^0 - beta^N u^N + sum_k (beta^k+1 - beta^k) u^k]);
+ *         dt V sum_c [beta^1 u^0 - beta^N u^N + sum_k<N (beta^k+1 - beta^k) u^k], beta^k of step k);
  *   R_p = dt sum_p (F_ext,p(0) - F_ext,p(t)): the pressure force -V_p grad p of the next interval,
  *         which the fluid has already received (its -n_f grad p on the faces and the particles'
  *         -(1 - n_c) grad p of the same time level sum to sum_f (p_E - p_W) = 0);
