@@ -200,7 +200,7 @@ END_TEST
  * periodic box and through the grains held on the wall) or none (grid gravity 0: the fluid's
  * weight balanced by a mean pressure gradient, the usual periodic sedimentation set-up).
  *
- * The discrete budget closes exactly (docs/theory-coupling.md Sec. 5):
+ * The discrete budget closes exactly (docs/theory-coupling.md Sec. 5 and 9):
  *   P_p(t) + P_f(t) + P_pending - P(0) = (M_p + m_f) g t + J(t) + R_x + R_p + R_v + R_d,
  * every term computed independently of the momenta:
  *   R_x = sum_steps dt V sum_c beta_c (u_c^old - u_c^new), the semi-implicit exchange's
@@ -224,14 +224,15 @@ END_TEST
  * term ~ sum (beta_mean - beta_f) u, 3% of the exchanged impulse with the fluid weight on.
  * Tolerance of the closure: rounding, 2000 eps S, S = |P_f| + |P_p| + (M_p + m_f)|g| t + |J| +
  * sum |R| (every momentum and every R is updated in <= 2000 steps, each rounding at most ~eps of
- * S; measured <= 1.8e-13 S = 0.4 of it), plus 1e-9 I_fp for the PISO splitting error (the last
+ * S; measured <= 1.8e-13 S = 0.4 of it), plus 1e-9 |I_fp| for the PISO splitting error (the last
  * corrector leaves the neighbour values one iterate behind, docs/theory-fluid.md Sec. 2), which
- * arises when the fluid starts moving (measured 4.4e-11 I_fp at 2 ms, then constant).  That
- * tolerance is > 3000 times below the smallest R (R_d ~ 4e-6 I_fp): leaving out any term of the
- * budget fails the check.  Returns the worst |closure| / tolerance, the worst |residual|
- * (without the four R) over the exchanged impulse I_fp (the particles' momentum change less
- * gravity and wall: what a lost fluid reaction would leave in the balance), the largest |R|
- * of each kind over I_fp, and the smallest I_fp / tolerance, over 10 checkpoints, per component. */
+ * arises when the fluid starts moving (measured 4e-11 |I_fp| at 2 ms, then constant).  I_fp is
+ * the exchanged impulse, the particles' momentum change less gravity and wall (what a lost fluid
+ * reaction would leave in the balance).  The tolerance is > 2000 times below the smallest R
+ * (R_d ~ 2e-6 |I_fp|): leaving out any term of the budget fails the check.  Returns, over 10
+ * checkpoints and the three components, the worst |closure| / tolerance, the worst |residual|
+ * (without the four R) over |I_fp| and over M_p |g| t, the largest |R| of each kind over |I_fp|,
+ * and the smallest |I_fp| / tolerance. */
 typedef struct {
   double closure, raw, rg, rx, rp, rv, rd, ifp_over_tol;
 } mbal;
