@@ -387,7 +387,9 @@ typedef struct granula_grid granula_grid;
 #define GRANULA_G_PRESSURE 2 /* 1, Pa */
 #define GRANULA_G_POROSITY 3 /* 1, fluid volume fraction n in (0, 1] */
 #define GRANULA_G_SOURCE 4   /* 3, explicit momentum source f, N/m^3 */
-#define GRANULA_G_EXCHANGE 5 /* 1, implicit exchange coefficient beta >= 0, kg/(m^3 s): adds -beta u */
+#define GRANULA_G_EXCHANGE 5 /* 1, implicit exchange coefficient beta >= 0, kg/(m^3 s): adds -beta u; while a
+                                coupler uses the grid it adds -beta_f (u - u_old), the drag stabilisation
+                                (docs/theory-coupling.md section 9) */
 #define GRANULA_G_K 6        /* 1, turbulent kinetic energy, m^2/s^2 (k-epsilon only) */
 #define GRANULA_G_EPSILON 7  /* 1, dissipation rate, m^2/s^3 (k-epsilon only) */
 #define GRANULA_G_NU_T 8     /* 1, turbulent kinematic viscosity, m^2/s (read only; 0 if laminar) */

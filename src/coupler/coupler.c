@@ -12,10 +12,13 @@
  *      then exactly c_p (u_p dt - dx_p), dx_p its displacement, because c_p
  *      and u_p are constant over the interval;
  *   3. the fluid receives minus those impulses with the same weights W
- *      (ERRATA 3): f_c = sum_p W_pc c_p (dx_p/dt - u_p) / V_c, plus an
- *      implicit stabilisation beta_c (u_c^old - u_c^new), beta_c = sum_p
- *      W_pc c_p / V_c, which vanishes at steady state and keeps strong drag
- *      stable on the fluid side;
+ *      (ERRATA 3): f_c = sum_p W_pc c_p (dx_p/dt - u_p) / V_c, and
+ *      beta_c = sum_p W_pc c_p / V_c as the grid's exchange coefficient;
+ *      while a coupler uses the grid, the grid applies on each face the
+ *      stabilisation beta_f (u_f^old - u_f^new), beta_f = (beta_W +
+ *      beta_E)/2, explicit and implicit halves with the same weight, so it
+ *      vanishes whenever u does not change and keeps strong drag stable on
+ *      the fluid side (docs/theory-coupling.md section 9);
  *   4. porosity from the particles at the end of the interval, then one
  *      fluid step over the same interval dt.
  *

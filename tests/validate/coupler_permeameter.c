@@ -23,6 +23,9 @@
 static const int MODELS[3] = {GRANULA_DRAG_DIFELICE_THESIS, GRANULA_DRAG_DIFELICE, GRANULA_DRAG_ERGUN_WENYU};
 static const char *NAMES[3] = {"Di Felice (thesis)", "Di Felice (1994)", "Ergun / Wen-Yu"};
 static const double T_MAX = 4.0, I0 = 1e-6;
+/* the Poisson beds (cell porosity 0.05-0.93) approach their steady flux slowly: 40-80 s of flow
+ * (docs/theory-coupling.md section 9) */
+static const double T_MAX_POISSON = 120.0;
 
 /* fluid step: 5 ms in the Darcy regime (Courant ~1e-5; convergence is set by the drag
  * relaxation time rho_f n / beta ~ 0.08 s); at higher gradients 40% of the cell crossing time at
@@ -38,12 +41,15 @@ static double dt_fluid(const cp_bed *b, double i) {
  * its step (a grid issue, reproduced without the coupler; docs/theory-coupling.md): 22^3
  * lattice, thesis Di Felice, k = 0.497, 0.580, 0.735 m/s at 5e-3, 1e-3, 5e-4 s.  Those rows
  * (information only) use the same steps as the others and say so. */
-static void flow(const cp_bed *b, int m, int method, double sm, double i, cp_flow *f) {
-  int st = cp_bed_flow(b, MODELS[m], method, sm, i, dt_fluid(b, i), T_MAX, f);
+static void flow_t(const cp_bed *b, int m, int method, double sm, double i, double t_max, cp_flow *f) {
+  int st = cp_bed_flow(b, MODELS[m], method, sm, i, dt_fluid(b, i), t_max, f);
   if (st) {
     fprintf(stderr, "coupler_permeameter: flow run failed (%s)\n", granula_status_name(st));
     exit(2);
   }
+}
+static void flow(const cp_bed *b, int m, int method, double sm, double i, cp_flow *f) {
+  flow_t(b, m, method, sm, i, T_MAX, f);
 }
 
 /* the Darcy rows of one bed of uniform porosity */
@@ -132,13 +138,16 @@ int main(void) {
       if (m == 2 && sm) continue;
       double t0 = vr_now();
       cp_flow f;
-      flow(&Bp, m, GRANULA_POROSITY_OVERLAP, sm ? 0.005 : 0.0, I0, &f);
+      flow_t(&Bp, m, GRANULA_POROSITY_OVERLAP, sm ? 0.005 : 0.0, I0, T_MAX_POISSON, &f);
       const double k = f.V / I0;
       snprintf(o, sizeof o, "%.4f m/s", k);
       snprintf(rf, sizeof rf, "%.4f (uniform n)", cp_bed_k(&Bp, MODELS[m]));
-      snprintf(note, sizeof note, "Poisson bed (random positions, overlap porosity%s), cell porosity %.3f..%.3f, fluid step 5e-3 s (with "
-               "non-uniform porosity the value depends on the fluid step: a grid issue, see the sample A row)",
-               sm ? ", smoothing one cell" : "", f.nmin, f.nmax);
+      snprintf(note, sizeof note, "Poisson bed (random positions, overlap porosity%s), cell porosity %.3f..%.3f, fluid step 5e-3 s, "
+               "run to a steady flux (%.0f s of flow%s; the steady value no longer depends on the fluid step, docs/theory-coupling.md "
+               "section 9). Before the face-weight fix of session 4 this row read 0.102 at 4 s, a transient of a flow heading "
+               "for 2.03 m/s",
+               sm ? ", smoothing one cell" : "", f.nmin, f.nmax, f.exchanges * f.dt_f,
+               f.exchanges * f.dt_f >= T_MAX_POISSON - 1e-9 ? ", NOT steady at the cap" : "");
       snprintf(th, sizeof th, "%s", m == 0 ? "0.102" : "—");
       vr_row(&r, EB, sm ? "random bed, smoothed" : (m == 0 ? "random bed, DF thesis" : "random bed, Ergun / Wen-Yu"), o, th, rf,
              m == 0 ? vr_relerr(e, sizeof e, k, 0.102) : "—", vr_now() - t0, VR_INFO, note);
