@@ -57,6 +57,25 @@ int granula__threads(const granula_ctx *ctx);
  * Never fails.  Not reentrant: fn must not call parallel_for. */
 void granula__parallel_for(granula_ctx *ctx, int64_t n, int64_t grain, granula__range_fn fn, void *arg);
 
+/* Like granula__parallel_for, but the items go out in blocks of `grain`
+ * claimed one at a time by whichever thread is free (an atomic counter):
+ * for passes whose cost per item varies a lot (neighbour rows in a dense
+ * and a dilute region).  fn may run several times per worker and in any
+ * order, so it must write only per-item results (no reductions). */
+void granula__parallel_for_dynamic(granula_ctx *ctx, int64_t n, int64_t grain, granula__range_fn fn, void *arg);
+
+/* A sense-reversing barrier for a fixed team of `count` threads that are
+ * all running (inside one parallel_for job, one chunk each).  A waiter
+ * spins with a pause instruction for up to ~50 us (the other thread is
+ * about to arrive), then yields the core between checks (an
+ * oversubscribed machine).  Zero-initialise, set count, then
+ * granula__barrier_wait(b, &local) with a per-thread int local = 0. */
+typedef struct {
+  _Atomic int arrived, sense;
+  int count;
+} granula__barrier;
+void granula__barrier_wait(granula__barrier *b, int *local);
+
 /* Fixed block size for deterministic reductions: partial sums over blocks
  * of GRANULA__BLOCK items, then summed in block order, independent of the
  * number of threads. */

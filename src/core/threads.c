@@ -14,6 +14,7 @@
  * no wake-up is lost.  The chunking does not depend on the hand-off. */
 #include "ctx_internal.h"
 
+#include <sched.h>
 #include <stdatomic.h>
 #include <string.h>
 #include <time.h>
@@ -294,4 +295,81 @@ void granula__parallel_for(granula_ctx *ctx, int64_t n, int64_t grain, granula__
     break;
   }
   spin_adapt(&pool->caller_spin, spun);
+}
+
+/* ------------------------------------------------------------------ dynamic blocks */
+
+typedef struct {
+  granula__range_fn fn;
+  void *arg;
+  int64_t n, grain;
+  char pad0[64];
+  atomic_llong next; /* the next unclaimed block (own cache line) */
+  char pad1[64];
+} dyn_job;
+
+static void dyn_run(void *arg, int64_t b, int64_t e, int worker) {
+  (void)b;
+  (void)e;
+  dyn_job *j = arg;
+  for (;;) {
+    const int64_t k = (int64_t)atomic_fetch_add(&j->next, 1);
+    const int64_t lo = k * j->grain;
+    if (lo >= j->n) return;
+    const int64_t hi = lo + j->grain < j->n ? lo + j->grain : j->n;
+    j->fn(j->arg, lo, hi, worker);
+  }
+}
+
+void granula__parallel_for_dynamic(granula_ctx *ctx, int64_t n, int64_t grain, granula__range_fn fn, void *arg) {
+  if (n <= 0) return;
+  if (grain < 1) grain = 1;
+  const int64_t nblocks = (n + grain - 1) / grain;
+  const int T = granula__threads(ctx);
+  if (T < 2 || nblocks < 2) {
+    fn(arg, 0, n, 0);
+    return;
+  }
+  dyn_job j;
+  j.fn = fn;
+  j.arg = arg;
+  j.n = n;
+  j.grain = grain;
+  atomic_init(&j.next, 0);
+  /* one chunk per thread, each claiming blocks until none are left */
+  granula__parallel_for(ctx, nblocks < T ? nblocks : T, 1, dyn_run, &j);
+}
+
+/* ------------------------------------------------------------------ barrier */
+
+/* How long a barrier waiter spins before it yields between checks (ns). */
+#ifndef GRANULA__BARRIER_SPIN_NS
+#define GRANULA__BARRIER_SPIN_NS 50000
+#endif
+
+void granula__barrier_wait(granula__barrier *b, int *local) {
+  const int s = !*local;
+  *local = s;
+  if (atomic_fetch_add(&b->arrived, 1) == b->count - 1) {
+    atomic_store(&b->arrived, 0);
+    atomic_store(&b->sense, s);
+    return;
+  }
+  /* spin (pause; the clock every 64 checks), then yield between checks: a
+   * yield is a system call (~2 us on a VM), too slow to answer a partner
+   * that is about to arrive, but it lets a descheduled partner run */
+  double t0 = 0;
+  for (unsigned i = 1; atomic_load_explicit(&b->sense, memory_order_acquire) != s; i++) {
+    if (t0 < 0) {
+      sched_yield();
+      continue;
+    }
+    GR_PAUSE();
+    if ((i & 63) != 0) continue;
+    const double t = now_ns();
+    if (t0 == 0)
+      t0 = t;
+    else if (t - t0 > GRANULA__BARRIER_SPIN_NS)
+      t0 = -1;
+  }
 }

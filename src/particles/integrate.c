@@ -16,7 +16,6 @@
 #include "particles_internal.h"
 
 #include <math.h>
-#include <sched.h>
 #include <stdatomic.h>
 #include <string.h>
 
@@ -633,22 +632,51 @@ typedef struct {
   int bad;
   int fresh; /* the list was built just before this region */
   int pre;   /* the buffer the next step writes is already drifted (by the last kick) */
-  atomic_int count, sense;
+  granula__barrier bar;
   pass_arg a;
+  struct {
+    double t[2]; /* this worker's kernel and kick times in the last step (s) */
+    char pad[48];
+  } ktime[GR_MAXWORKERS];
 } region;
 
-static void region_barrier(region *r, int *local) {
-  int s = !*local;
-  *local = s;
-  if (atomic_fetch_add(&r->count, 1) == r->T - 1) {
-    atomic_store(&r->count, 0);
-    atomic_store(&r->sense, s);
-  } else {
-    int spins = 0;
-    while (atomic_load(&r->sense) != s)
-      if (++spins > 4000) sched_yield(); /* oversubscribed machine: let the others run */
+/* Balance of the kernel (q = 0) and kick (q = 1) passes: the cost model
+ * of granula__partition counts instructions, but a range's time also
+ * depends on its memory traffic and branch misses (the dilute upper half
+ * of the flowing column runs ~25% slower per model unit than the dense
+ * lower half), and the kick's on where the kernel's reactions were
+ * written.  After each step the boundaries move halfway to where the
+ * measured times, spread linearly over the slots of each range, would be
+ * equal.  Only the speed depends on the split: every slot's arithmetic is
+ * the same. */
+static void rebalance(region *r, int64_t *tf, int q) {
+  const int T = r->T;
+  double total = 0;
+  for (int t = 0; t < T; t++) {
+    if (!(r->ktime[t].t[q] > 0)) return; /* a clock hiccup: keep the split */
+    total += r->ktime[t].t[q];
   }
+  int64_t nb[GR_MAXWORKERS + 1];
+  nb[0] = tf[0];
+  nb[T] = tf[T];
+  int t = 0;
+  double acc = 0; /* predicted time of the ranges before t */
+  for (int k = 1; k < T; k++) {
+    const double goal = total * k / T;
+    while (t < T - 1 && acc + r->ktime[t].t[q] < goal) acc += r->ktime[t].t[q], t++;
+    const int64_t len = tf[t + 1] - tf[t];
+    const double frac = (goal - acc) / r->ktime[t].t[q];
+    int64_t target = tf[t] + (int64_t)(frac * (double)len);
+    nb[k] = tf[k] + (target - tf[k]) / 2;
+  }
+  for (int k = 1; k < T; k++) {
+    if (nb[k] < nb[k - 1]) nb[k] = nb[k - 1];
+    if (nb[k] > nb[T]) nb[k] = nb[T];
+  }
+  for (int k = 1; k < T; k++) tf[k] = nb[k];
 }
+
+static void region_barrier(region *r, int *local) { granula__barrier_wait(&r->bar, local); }
 
 static void region_fn(void *arg, int64_t b, int64_t e, int worker) {
   (void)b;
@@ -676,7 +704,9 @@ static void region_fn(void *arg, int64_t b, int64_t e, int worker) {
         return;
       }
     }
+    const double tk = granula__now();
     ps->kernel(ps, ps->task_first[t], ps->task_first[t + 1], wk);
+    r->ktime[t].t[0] = granula__now() - tk;
     const int fuse = r->done + 1 < r->nsteps;
     region_barrier(r, &local);
     if (t == 0) {
@@ -689,7 +719,9 @@ static void region_fn(void *arg, int64_t b, int64_t e, int worker) {
           granula__wall_point(ps, &ps->wall[w], (ps->time + ps->dt) + ps->dt, ps->wall[w].pcur);
     }
     r->a.mode = fuse ? 2 : 1;
+    const double tg = granula__now();
     gather_fn(&r->a, sb, se, t);
+    r->ktime[t].t[1] = granula__now() - tg;
     region_barrier(r, &local);
     if (t == 0) {
       int bad = find_bad(ps);
@@ -718,6 +750,8 @@ static void region_fn(void *arg, int64_t b, int64_t e, int worker) {
           r->pre = !(max_ndisp(ps) + wall_disp(ps) > 0.5 * ps->skin);
         }
       }
+      rebalance(r, ps->task_first, 0);
+      rebalance(r, ps->gather_first, 1);
       ps->t_integ += granula__now() - t1;
     }
     region_barrier(r, &local);
@@ -742,8 +776,9 @@ static int integrate_threads(granula_particles *ps, int64_t nsteps, const char *
     r.nsteps = nsteps - done;
     r.fresh = fresh;
     r.a = (pass_arg){ps, ps->fluid_mode, 1, wext_changes(ps), 1};
-    atomic_init(&r.count, 0);
-    atomic_init(&r.sense, 0);
+    atomic_init(&r.bar.arrived, 0);
+    atomic_init(&r.bar.sense, 0);
+    r.bar.count = T;
     reset_workers(ps);
     ps->kdt = ps->dt;
     if (ps->rflag_dirty) {

@@ -25,44 +25,86 @@ static uint64_t mix64(uint64_t z) {
 
 static uint64_t key_hash(int64_t a, int64_t b) { return mix64((uint64_t)a * 0x9E3779B97F4A7C15ULL ^ mix64((uint64_t)b)); }
 
+/* Rows of the history extraction go out in at most GR_XBLOCKS blocks
+ * (their counts on the stack): count per block (parallel), prefix sum,
+ * copy per block (parallel); the entries land in row order, as a serial
+ * pass would write them. */
+#define GR_XBLOCKS 4096
+
+typedef struct {
+  granula_particles *ps;
+  int fill;
+  int64_t rows; /* rows per block */
+  int64_t *base; /* per block: count, then the first entry */
+} extract_arg;
+
+static void extract_fn(void *arg, int64_t begin, int64_t end, int worker) {
+  (void)worker;
+  const extract_arg *xa = arg;
+  granula_particles *ps = xa->ps;
+  const int c = ps->cur;
+  const unsigned char *tp = ps->touch[c], *tw = ps->wtouch[c];
+  const double *hs = ps->hs[c], *hr = ps->hr[c], *hd = ps->hd[c];
+  for (int64_t blk = begin; blk < end; blk++) {
+    const int64_t i0 = blk * xa->rows, i1 = i0 + xa->rows < ps->nlocal ? i0 + xa->rows : ps->nlocal;
+    if (!xa->fill) {
+      int64_t count = 0;
+      for (int64_t k = ps->pfirst[i0]; k < ps->pfirst[i1]; k++) count += tp[k] != 0;
+      for (int64_t k = ps->wfirst[i0]; k < ps->wfirst[i1]; k++) count += tw[k] != 0;
+      xa->base[blk] = count;
+      continue;
+    }
+    int64_t m = xa->base[blk];
+    for (int64_t i = i0; i < i1; i++) {
+      for (int64_t k = ps->pfirst[i]; k < ps->pfirst[i + 1]; k++) {
+        if (!tp[k]) continue;
+        int64_t j = ps->pj[k];
+        gr_carry *e = &ps->carry[m++];
+        e->a = ps->id[i];
+        e->b = ps->id[j];
+        for (int d = 0; d < 3; d++) {
+          e->s[d] = hs[3 * k + d];
+          e->r[d] = hr ? hr[3 * k + d] : 0.0;
+          e->fd[d] = hd ? hd[3 * k + d] : 0.0;
+        }
+      }
+      for (int64_t k = ps->wfirst[i]; k < ps->wfirst[i + 1]; k++) {
+        if (!tw[k]) continue;
+        gr_carry *e = &ps->carry[m++];
+        e->a = ps->id[i];
+        e->b = -1 - (int64_t)ps->wj[k];
+        for (int d = 0; d < 3; d++) {
+          e->s[d] = ps->whs[c][3 * k + d];
+          e->r[d] = ps->whr[c] ? ps->whr[c][3 * k + d] : 0.0;
+          e->fd[d] = ps->whd[c][3 * k + d];
+        }
+      }
+    }
+  }
+}
+
 /* Copy every active contact history out of the list into the carry table
  * (keyed by ids).  Afterwards the list is invalid.  Allocates first. */
 int granula__extract_history(granula_particles *ps, const char *fn) {
   if (!ps->list_valid) return GRANULA_OK;
-  int c = ps->cur;
+  int64_t base[GR_XBLOCKS];
+  const int64_t n = ps->nlocal;
+  int64_t rows = 1024;
+  if ((n + rows - 1) / rows > GR_XBLOCKS) rows = (n + GR_XBLOCKS - 1) / GR_XBLOCKS;
+  const int64_t nb = (n + rows - 1) / rows;
+  extract_arg xa = {ps, 0, rows, base};
+  granula__parallel_for_dynamic(ps->ctx, nb, 1, extract_fn, &xa);
   int64_t count = 0;
-  for (int64_t k = 0; k < ps->npairs; k++) count += ps->touch[c][k] != 0;
-  for (int64_t k = 0; k < ps->nwpairs; k++) count += ps->wtouch[c][k] != 0;
+  for (int64_t b = 0; b < nb; b++) {
+    const int64_t c = base[b];
+    base[b] = count;
+    count += c;
+  }
   if (granula__grow(ps->ctx, (void **)&ps->carry, &ps->cap_carry, count + 1, sizeof(gr_carry)))
     return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for %lld contact histories", fn, (long long)count);
-  int64_t m = 0;
-  const double *hs = ps->hs[c], *hr = ps->hr[c];
-  for (int64_t i = 0; i < ps->nlocal; i++) {
-    for (int64_t k = ps->pfirst[i]; k < ps->pfirst[i + 1]; k++) {
-      if (!ps->touch[c][k]) continue;
-      int64_t j = ps->pj[k];
-      gr_carry *e = &ps->carry[m++];
-      e->a = ps->id[i];
-      e->b = ps->id[j];
-      for (int d = 0; d < 3; d++) {
-        e->s[d] = hs[3 * k + d];
-        e->r[d] = hr ? hr[3 * k + d] : 0.0;
-        e->fd[d] = ps->hd[c] ? ps->hd[c][3 * k + d] : 0.0;
-      }
-    }
-    for (int64_t k = ps->wfirst[i]; k < ps->wfirst[i + 1]; k++) {
-      if (!ps->wtouch[c][k]) continue;
-      gr_carry *e = &ps->carry[m++];
-      e->a = ps->id[i];
-      e->b = -1 - (int64_t)ps->wj[k];
-      for (int d = 0; d < 3; d++) {
-        e->s[d] = ps->whs[c][3 * k + d];
-        e->r[d] = ps->whr[c] ? ps->whr[c][3 * k + d] : 0.0;
-        e->fd[d] = ps->whd[c][3 * k + d];
-      }
-    }
-  }
-  ps->ncarry = m;
+  xa.fill = 1;
+  granula__parallel_for_dynamic(ps->ctx, nb, 1, extract_fn, &xa);
+  ps->ncarry = count;
   ps->have_carry = 1;
   ps->list_valid = 0;
   ps->nghost = 0;
@@ -164,27 +206,62 @@ static int grow_wpairs(granula_particles *ps, int64_t need) {
  * a plane at build time is on the far side and never interacts with it; one
  * that crosses the plane between builds is caught by the kernel as a
  * runaway overlap (delta > R/2). */
-static int wall_list(granula_particles *ps, const char *fn) {
-  int64_t n = ps->nlocal, m = 0;
+#define GR_WALLPT 32 /* walls whose build-time point is computed once per build */
+
+typedef struct {
+  granula_particles *ps;
+  int fill; /* 0: count into wfirst[i]; 1: write wj from wfirst[i] */
+  int npt;
+  double pt[GR_WALLPT][3];
+} wall_arg;
+
+static void wall_rows_fn(void *arg, int64_t begin, int64_t end, int worker) {
+  (void)worker;
+  const wall_arg *wa = arg;
+  granula_particles *ps = wa->ps;
   const double *x = ps->x[ps->cur];
-  if (grow_wpairs(ps, 64)) return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the wall list", fn);
-  for (int64_t i = 0; i < n; i++) {
-    ps->wfirst[i] = m;
-    double r = x[4 * i + 3];
-    if (ps->fixed[i]) continue; /* a fixed particle never feels a wall */
-    for (int w = 0; w < ps->nwall; w++) {
-      const gr_wall *wl = &ps->wall[w];
-      if (!wl->active) continue;
-      double p[3];
-      granula__wall_point(ps, wl, ps->time, p);
-      double d = (x[4 * i] - p[0]) * wl->n[0] + (x[4 * i + 1] - p[1]) * wl->n[1] + (x[4 * i + 2] - p[2]) * wl->n[2];
-      if (d >= r + ps->skin || d <= 0) continue;
-      if (m >= ps->cap_wpairs && grow_wpairs(ps, m + 1))
-        return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the wall list", fn);
-      ps->wj[m++] = (int32_t)w;
+  for (int64_t i = begin; i < end; i++) {
+    int64_t m = wa->fill ? ps->wfirst[i] : 0;
+    if (!ps->fixed[i]) { /* a fixed particle never feels a wall */
+      const double r = x[4 * i + 3];
+      for (int w = 0; w < ps->nwall; w++) {
+        const gr_wall *wl = &ps->wall[w];
+        if (!wl->active) continue;
+        double pw[3];
+        const double *p = wa->pt[w < wa->npt ? w : 0];
+        if (w >= wa->npt) {
+          granula__wall_point(ps, wl, ps->time, pw);
+          p = pw;
+        }
+        double d = (x[4 * i] - p[0]) * wl->n[0] + (x[4 * i + 1] - p[1]) * wl->n[1] + (x[4 * i + 2] - p[2]) * wl->n[2];
+        if (d >= r + ps->skin || d <= 0) continue;
+        if (wa->fill) ps->wj[m] = (int32_t)w;
+        m++;
+      }
     }
+    if (!wa->fill) ps->wfirst[i] = m;
+  }
+}
+
+static int wall_list(granula_particles *ps, const char *fn) {
+  const int64_t n = ps->nlocal;
+  wall_arg wa;
+  wa.ps = ps;
+  wa.fill = 0;
+  wa.npt = ps->nwall < GR_WALLPT ? ps->nwall : GR_WALLPT;
+  for (int w = 0; w < wa.npt; w++) granula__wall_point(ps, &ps->wall[w], ps->time, wa.pt[w]);
+  /* count (parallel), prefix sum, fill (parallel): rows are independent */
+  granula__parallel_for_dynamic(ps->ctx, n, 512, wall_rows_fn, &wa);
+  int64_t m = 0;
+  for (int64_t i = 0; i < n; i++) {
+    const int64_t c = ps->wfirst[i];
+    ps->wfirst[i] = m;
+    m += c;
   }
   ps->wfirst[n] = m;
+  if (grow_wpairs(ps, m > 64 ? m : 64)) return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the wall list", fn);
+  wa.fill = 1;
+  granula__parallel_for_dynamic(ps->ctx, n, 512, wall_rows_fn, &wa);
   ps->nwpairs = m;
   return GRANULA_OK;
 }
@@ -434,6 +511,34 @@ static void remove_lost(granula_particles *ps, unsigned char *keep) {
  * state (touch flags of buffer rbuf; after a rebuild the carried
  * contacts): no distance pass.  Only the speed depends on it: every owner's arithmetic is the
  * same for any partition. */
+typedef struct {
+  granula_particles *ps;
+  double *cost; /* 2 per slot: kernel, kick */
+} part_arg;
+
+static void part_cost(const granula_particles *ps, int64_t s, double *c_out, double *g_out) {
+  const unsigned char *tp = ps->touch[ps->rbuf], *tw = ps->wtouch[ps->rbuf];
+  double c = 8, g = 100;
+  if (ps->list_valid) {
+    c += 5.0 * (double)(ps->pfirst[s + 1] - ps->pfirst[s]) + 5.0 * (double)(ps->wfirst[s + 1] - ps->wfirst[s]);
+    int64_t nt = 0;
+    for (int64_t k = ps->pfirst[s]; k < ps->pfirst[s + 1]; k++) nt += tp[k];
+    /* kick pass: ~100 per slot, 3 per reverse-list entry and ~25 per
+     * reaction (its partner is near in slot order) */
+    g += 3.0 * (double)(ps->rfirst[s + 1] - ps->rfirst[s]) + 25.0 * (double)nt;
+    for (int64_t k = ps->wfirst[s]; k < ps->wfirst[s + 1]; k++) nt += tw[k];
+    c += 30.0 * (double)nt;
+  }
+  *c_out = c;
+  *g_out = g;
+}
+
+static void part_fn(void *arg, int64_t b, int64_t e, int worker) {
+  (void)worker;
+  const part_arg *pa = arg;
+  for (int64_t s = b; s < e; s++) part_cost(pa->ps, s, &pa->cost[2 * s], &pa->cost[2 * s + 1]);
+}
+
 void granula__partition(granula_particles *ps);
 void granula__partition(granula_particles *ps) {
   int T = granula__threads(ps->ctx);
@@ -445,23 +550,25 @@ void granula__partition(granula_particles *ps) {
   ps->task_first[T] = ps->gather_first[T] = n;
   if (T == 1 || n == 0) return;
   /* the contacts of the committed state (after a rebuild: the carried
-   * ones, i.e. those of the last step) stand for the overlaps */
-  const unsigned char *tp = ps->touch[ps->rbuf], *tw = ps->wtouch[ps->rbuf];
+   * ones, i.e. those of the last step) stand for the overlaps.  The costs
+   * are integers, so the sums are exact in any order. */
+  double *cost = NULL;
+  if (ps->cap_scratch >= (size_t)n * 2 * sizeof(double)) {
+    cost = ps->scratch;
+    part_arg pa = {ps, cost};
+    granula__parallel_for(ps->ctx, n, 1024, part_fn, &pa);
+  }
   double total = 0, gtotal = 0;
   for (int pass = 0; pass < 2; pass++) {
     double acc = 0, gacc = 0;
     int task = 1, gtask = 1;
     for (int64_t s = 0; s < n; s++) {
-      double c = 8, g = 100;
-      if (ps->list_valid) {
-        c += 5.0 * (double)(ps->pfirst[s + 1] - ps->pfirst[s]) + 5.0 * (double)(ps->wfirst[s + 1] - ps->wfirst[s]);
-        int64_t nt = 0;
-        for (int64_t k = ps->pfirst[s]; k < ps->pfirst[s + 1]; k++) nt += tp[k];
-        /* kick pass: ~100 per slot, 3 per reverse-list entry and ~25 per
-         * reaction (its partner is near in slot order) */
-        g += 3.0 * (double)(ps->rfirst[s + 1] - ps->rfirst[s]) + 25.0 * (double)nt;
-        for (int64_t k = ps->wfirst[s]; k < ps->wfirst[s + 1]; k++) nt += tw[k];
-        c += 30.0 * (double)nt;
+      double c, g;
+      if (cost) {
+        c = cost[2 * s];
+        g = cost[2 * s + 1];
+      } else {
+        part_cost(ps, s, &c, &g);
       }
       if (pass == 1) {
         while (task < T && acc >= total * task / T) ps->task_first[task++] = s;
@@ -528,7 +635,7 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
   /* count pass (parallel), prefix sum, fill pass (parallel): rows are
    * independent, so the list is the same for any thread count */
   row_arg ra = {ps, 0, ps->scratch}; /* the scratch is free again after the sort */
-  granula__parallel_for(ps->ctx, n, 256, rows_fn, &ra);
+  granula__parallel_for_dynamic(ps->ctx, n, 128, rows_fn, &ra);
   int64_t np = 0;
   for (int64_t i = 0; i < n; i++) {
     int64_t cnt = ps->pfirst[i];
@@ -538,7 +645,7 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
   ps->pfirst[n] = np;
   if (grow_pairs(ps, np + 16)) return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the neighbour list", fn);
   ra.fill = 1;
-  granula__parallel_for(ps->ctx, n, 256, rows_fn, &ra);
+  granula__parallel_for_dynamic(ps->ctx, n, 128, rows_fn, &ra);
   ps->npairs = np;
   /* 5. reverse list: pairs whose partner is slot p or an image of p */
   int64_t *rf = ps->rfirst;
@@ -569,7 +676,7 @@ int granula__neighbor_rebuild(granula_particles *ps, const char *fn) {
     if (st) return st;
   }
   carry_arg ca = {ps, mask};
-  granula__parallel_for(ps->ctx, n, 256, carry_fn, &ca);
+  granula__parallel_for_dynamic(ps->ctx, n, 128, carry_fn, &ca);
   /* 8. reference positions for the displacement trigger */
   for (int64_t s = 0; s < n; s++)
     for (int d = 0; d < 3; d++) ps->xbuild[3 * s + d] = x[4 * s + d];
