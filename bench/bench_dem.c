@@ -10,7 +10,12 @@
  * GRANULA_BENCH_ENERGY=0 runs every case with the energy bookkeeping off
  * (granula_particles_set_energy_tracking; default on, the library's
  * default); the last line always gives the flowing column, rolling on, one
- * thread, with it off. */
+ * thread, with it off.  The flowing column is also run with the
+ * Hertz-Mindlin law (rows "flow-hm"; E = 5e11 Pa, nu = 0.3, the same
+ * friction and rolling parameters: a cost comparison of the two kernels on
+ * one state, not a physical scene).  GRANULA_BENCH_ONLY selects cases by
+ * substring of their tags: flow-roll-1, flow-noroll-2, packed-roll-1,
+ * flow-hm-roll-2, ... */
 #include "granula.h"
 
 #include <math.h>
@@ -100,7 +105,8 @@ typedef struct {
  * thesis's linear law, K_n = 3e7, K_s = 2.7e7, tan 30 deg, beta = 1,
  * eta = 0.1 (or 0: rolling off), no damping; g = -981 m/s^2 along z;
  * dt = 1e-7 s. */
-static result run(const scene *s, double x_right, int threads, int rolling, long steps, double skin, int energy) {
+static result run(const scene *s, double x_right, int threads, int rolling, long steps, double skin, int energy,
+                  int hertz) {
   granula_ctx *ctx;
   granula_ctx_create(NULL, NULL, &ctx);
   CHECK(granula_ctx_set_threads(ctx, threads));
@@ -114,6 +120,11 @@ static result run(const scene *s, double x_right, int threads, int rolling, long
   CHECK(granula_particles_set_material(ps, m, GRANULA_MAT_FRICTION, tan(30.0 * 3.14159265358979323846 / 180.0)));
   CHECK(granula_particles_set_material(ps, m, GRANULA_MAT_ROLLING_BETA, 1.0));
   CHECK(granula_particles_set_material(ps, m, GRANULA_MAT_ROLLING_ETA, rolling ? 0.1 : 0.0));
+  if (hertz) {
+    CHECK(granula_particles_set_material(ps, m, GRANULA_MAT_YOUNG, 5e11));
+    CHECK(granula_particles_set_material(ps, m, GRANULA_MAT_POISSON, 0.3));
+    CHECK(granula_particles_set_contact_law(ps, GRANULA_CONTACT_HERTZ_MINDLIN));
+  }
   double lo[3] = {0, 0, 0}, hi[3] = {0.12, 0.04, 0.21};
   int per[3] = {0, 1, 0};
   CHECK(granula_particles_set_box(ps, lo, hi, per));
@@ -175,9 +186,11 @@ int main(int argc, char **argv) {
            "one at setup included\n");
   printf("%-8s %-8s %3s %9s %9s %9s %8s | split %%: %5s %5s %5s | %6s %6s %5s\n", "state", "rolling", "thr", "ns/p-step",
          "cpu-ns", "B/particle", "speedup", "neigh", "contact", "integ", "pairs/p", "cont/p", "rebld");
-  for (int f = 0; f < 2; f++) {
+  for (int f = 0; f < 3; f++) {
+    const int fi = f == 2 ? 0 : f, hertz = f == 2; /* case 2: the flowing column, Hertz-Mindlin */
+    const char *state = f == 0 ? "flow" : f == 1 ? "packed" : "flow-hm";
     char path[4096];
-    snprintf(path, sizeof path, "%s/%s", dir, files[f]);
+    snprintf(path, sizeof path, "%s/%s", dir, files[fi]);
     scene s;
     if (load(path, &s)) {
       fprintf(stderr, "bench_dem: cannot read %s (pass the directory as argv[1] or GRANULA_BENCH_DIR)\n", path);
@@ -187,17 +200,17 @@ int main(int argc, char **argv) {
       double ns1 = 0;
       for (int thr = 1; thr <= 2; thr++) {
         char tag[64];
-        snprintf(tag, sizeof tag, "%s-%s-%d", f == 0 ? "flow" : "packed", roll ? "roll" : "noroll", thr);
+        snprintf(tag, sizeof tag, "%s-%s-%d", state, roll ? "roll" : "noroll", thr);
         if (only && !strstr(tag, only)) continue;
         result best = {0};
         for (int k = 0; k < repeat; k++) {
-          result r = run(&s, xr[f], thr, roll, steps, skin, energy);
+          result r = run(&s, xr[fi], thr, roll, steps, skin, energy, hertz);
           if (k == 0 || r.ns < best.ns) best = r;
         }
         if (thr == 1) ns1 = best.ns;
         double tot = best.split[0] + best.split[1] + best.split[2];
         printf("%-8s %-8s %3d %9.1f %9.1f %9.0f %8s | split %%: %5.1f %5.1f %5.1f | %6.2f %6.2f %5.0f\n",
-               f == 0 ? "flow" : "packed", roll ? "on" : "off", thr, best.ns, best.cpu_ns, best.bytes,
+               state, roll ? "on" : "off", thr, best.ns, best.cpu_ns, best.bytes,
                thr == 2 && ns1 > 0 ? (snprintf(tag, sizeof tag, "%.2f", ns1 / best.ns), tag) : "-", 100 * best.split[0] / tot,
                100 * best.split[1] / tot, 100 * best.split[2] / tot, best.pairs / (double)s.n, best.contacts / (double)s.n,
                best.rebuilds);
@@ -207,7 +220,7 @@ int main(int argc, char **argv) {
     if (f == 0 && energy && (!only || strstr(only, "noenergy"))) {
       result best = {0};
       for (int k = 0; k < repeat; k++) {
-        result r = run(&s, xr[f], 1, 1, steps, skin, 0);
+        result r = run(&s, xr[f], 1, 1, steps, skin, 0, 0);
         if (k == 0 || r.ns < best.ns) best = r;
       }
       printf("(flow, rolling on, 1 thread, energy tracking off: %.1f ns, cpu %.1f ns per particle-step)\n", best.ns,
