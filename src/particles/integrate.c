@@ -645,9 +645,9 @@ typedef struct {
  * depends on its memory traffic and branch misses (the dilute upper half
  * of the flowing column runs ~25% slower per model unit than the dense
  * lower half), and the kick's on where the kernel's reactions were
- * written.  After each step the boundaries move halfway to where the
- * measured times, spread linearly over the slots of each range, would be
- * equal.  Only the speed depends on the split: every slot's arithmetic is
+ * written.  After each step the boundaries move halfway (at most 1/32 of
+ * the slots) to where the measured times, spread linearly over the slots
+ * of each range, would be equal.  Only the speed depends on the split: every slot's arithmetic is
  * the same. */
 static void rebalance(region *r, int64_t *tf, int q) {
   const int T = r->T;
@@ -657,6 +657,7 @@ static void rebalance(region *r, int64_t *tf, int q) {
     total += r->ktime[t].t[q];
   }
   int64_t nb[GR_MAXWORKERS + 1];
+  const int64_t lim = (tf[T] - tf[0]) / 32 + 1;
   nb[0] = tf[0];
   nb[T] = tf[T];
   int t = 0;
@@ -667,7 +668,12 @@ static void rebalance(region *r, int64_t *tf, int q) {
     const int64_t len = tf[t + 1] - tf[t];
     const double frac = (goal - acc) / r->ktime[t].t[q];
     int64_t target = tf[t] + (int64_t)(frac * (double)len);
-    nb[k] = tf[k] + (target - tf[k]) / 2;
+    /* halfway, and at most 1/32 of the slots per step: one step whose
+     * thread was descheduled (a shared machine) moves the split a little */
+    int64_t move = (target - tf[k]) / 2;
+    if (move > lim) move = lim;
+    if (move < -lim) move = -lim;
+    nb[k] = tf[k] + move;
   }
   for (int k = 1; k < T; k++) {
     if (nb[k] < nb[k - 1]) nb[k] = nb[k - 1];
