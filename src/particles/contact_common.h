@@ -737,6 +737,28 @@ GR_INLINE void gr_batch_append(gr_batch *restrict B, int nb, int64_t k, int64_t 
   B->j[nb] = (int32_t)j;
 }
 
+/* A pair that touched in the last step and no longer does (lane l of the
+ * filter group g, pair k): its energy account closed (contact_release.h)
+ * into the owner's dissipation. */
+GR_INLINE void gr_open_pair(const gr_filter_group *restrict g, int l, int64_t k, const int32_t *restrict pown,
+                            const int32_t *restrict pj, const double *restrict v, const double *restrict w,
+                            const gr_pair *restrict pt, const int *restrict mat, int nm, const double *restrict hsin,
+                            const double *restrict hrin, const double *restrict hdin, double dt, double *restrict own,
+                            const int LAW, const int ROLL, const int DAMP) {
+  const int64_t i = pown[k], j = pj[k];
+  const double r2 = g->r2[l], rr = sqrt(r2), ri = g->ri[l], rj = g->rj[l], rsum = ri + rj;
+  const double dx = g->dx[l], dy = g->dy[l], dz = g->dz[l];
+  const double nn[3] = {dx / rr, dy / rr, dz / rr};
+  const double vr[3] = {v[3 * i] - v[3 * j], v[3 * i + 1] - v[3 * j + 1], v[3 * i + 2] - v[3 * j + 2]};
+  const double arm[3] = {ri * w[3 * i] + rj * w[3 * j], ri * w[3 * i + 1] + rj * w[3 * j + 1],
+                         ri * w[3 * i + 2] + rj * w[3 * j + 2]};
+  const double dw[3] = {w[3 * i] - w[3 * j], w[3 * i + 1] - w[3 * j + 1], w[3 * i + 2] - w[3 * j + 2]};
+  const gr_pair *restrict row = pt + (int64_t)mat[i] * nm;
+  own[8 * i + 6] += gr_release(nn, vr, arm, dw, dt, hsin + 3 * k, GR_KS_RELEASE(LAW, row[mat[j]]),
+                               ROLL ? hrin + 3 * k : NULL, GR_KR_RELEASE(LAW, row[mat[j]], rsum),
+                               DAMP ? hdin + 3 * k : NULL);
+}
+
 /* Owners are taken in blocks whose rows hold at most GR_LB pairs together
  * (a longer row is a block of its own and may be flushed in pieces).  The
  * pairs of a block are filtered flat, GR_FW at a time; the touching ones
@@ -797,38 +819,16 @@ GR_INLINE void gr_pairs_range(granula_particles *ps, int64_t begin, int64_t end,
         if (GR_FW == 4 && EN && opened) {
           for (unsigned m = opened; m; m &= m - 1) {
             const int l = GR_CTZ(m);
-            const int64_t k = k0 + l, i = pown[k], j = pj[k];
-            const double r2 = g.r2[l], rr = sqrt(r2), ri = g.ri[l], rj = g.rj[l], rsum = ri + rj;
-            const double dx = g.dx[l], dy = g.dy[l], dz = g.dz[l];
-            const double nn[3] = {dx / rr, dy / rr, dz / rr};
-            const double vr[3] = {v[3 * i] - v[3 * j], v[3 * i + 1] - v[3 * j + 1], v[3 * i + 2] - v[3 * j + 2]};
-            const double arm[3] = {ri * w[3 * i] + rj * w[3 * j], ri * w[3 * i + 1] + rj * w[3 * j + 1],
-                                   ri * w[3 * i + 2] + rj * w[3 * j + 2]};
-            const double dw[3] = {w[3 * i] - w[3 * j], w[3 * i + 1] - w[3 * j + 1], w[3 * i + 2] - w[3 * j + 2]};
-            const gr_pair *restrict row = pt + (int64_t)mat[i] * nm;
-            own[8 * i + 6] += gr_release(nn, vr, arm, dw, dt, hsin + 3 * k, GR_KS_RELEASE(LAW, row[mat[j]]),
-                                         ROLL ? hrin + 3 * k : NULL, GR_KR_RELEASE(LAW, row[mat[j]], rsum),
-                                         DAMP ? hdin + 3 * k : NULL);
+            const int64_t k = k0 + l;
+            gr_open_pair(&g, l, k, pown, pj, v, w, pt, mat, nm, hsin, hrin, hdin, dt, own, LAW, ROLL, DAMP);
           }
         }
       } else {
         for (int l = 0; l < cnt; l++) {
           const int64_t k = k0 + l;
           const int t = (touch >> l) & 1u;
-          if (EN && !t && tin[k]) {
-            const int64_t i = pown[k], j = pj[k];
-            const double r2 = g.r2[l], rr = sqrt(r2), ri = g.ri[l], rj = g.rj[l], rsum = ri + rj;
-            const double dx = g.dx[l], dy = g.dy[l], dz = g.dz[l];
-            const double nn[3] = {dx / rr, dy / rr, dz / rr};
-            const double vr[3] = {v[3 * i] - v[3 * j], v[3 * i + 1] - v[3 * j + 1], v[3 * i + 2] - v[3 * j + 2]};
-            const double arm[3] = {ri * w[3 * i] + rj * w[3 * j], ri * w[3 * i + 1] + rj * w[3 * j + 1],
-                                   ri * w[3 * i + 2] + rj * w[3 * j + 2]};
-            const double dw[3] = {w[3 * i] - w[3 * j], w[3 * i + 1] - w[3 * j + 1], w[3 * i + 2] - w[3 * j + 2]};
-            const gr_pair *restrict row = pt + (int64_t)mat[i] * nm;
-            own[8 * i + 6] += gr_release(nn, vr, arm, dw, dt, hsin + 3 * k, GR_KS_RELEASE(LAW, row[mat[j]]),
-                                         ROLL ? hrin + 3 * k : NULL, GR_KR_RELEASE(LAW, row[mat[j]], rsum),
-                                         DAMP ? hdin + 3 * k : NULL);
-          }
+          if (EN && !t && tin[k])
+            gr_open_pair(&g, l, k, pown, pj, v, w, pt, mat, nm, hsin, hrin, hdin, dt, own, LAW, ROLL, DAMP);
           tout[k] = (unsigned char)t;
         }
       }
@@ -874,5 +874,25 @@ GR_INLINE void gr_contact_range(granula_particles *ps, int64_t begin, int64_t en
       gr_pairs_range(ps, begin, end, wk, LAW, ROLL, DAMP, 0, 0);
   }
 }
+
+/* The four kernels of a law (rolling x damping, chosen at commit) and
+ * their selector SELECT(rolling, damping). */
+#define GR_DEFINE_KERNELS(LAW, SELECT)                                                                    \
+  static void k_plain(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) {                      \
+    gr_contact_range(ps, b, e, w, LAW, 0, 0);                                                             \
+  }                                                                                                       \
+  static void k_roll(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) {                       \
+    gr_contact_range(ps, b, e, w, LAW, 1, 0);                                                             \
+  }                                                                                                       \
+  static void k_damp(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) {                       \
+    gr_contact_range(ps, b, e, w, LAW, 0, 1);                                                             \
+  }                                                                                                       \
+  static void k_roll_damp(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) {                  \
+    gr_contact_range(ps, b, e, w, LAW, 1, 1);                                                             \
+  }                                                                                                       \
+  gr_pair_kernel SELECT(int rolling, int damping) {                                                       \
+    if (rolling) return damping ? k_roll_damp : k_roll;                                                   \
+    return damping ? k_damp : k_plain;                                                                    \
+  }
 
 #endif

@@ -23,20 +23,4 @@
  * Hertz-Mindlin law (short vectors over the touching pairs, the same
  * operations in the same order as a scalar evaluation of the equations
  * above). */
-static void k_plain(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) {
-  gr_contact_range(ps, b, e, w, GR_LAW_HERTZ, 0, 0);
-}
-static void k_roll(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) {
-  gr_contact_range(ps, b, e, w, GR_LAW_HERTZ, 1, 0);
-}
-static void k_damp(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) {
-  gr_contact_range(ps, b, e, w, GR_LAW_HERTZ, 0, 1);
-}
-static void k_roll_damp(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) {
-  gr_contact_range(ps, b, e, w, GR_LAW_HERTZ, 1, 1);
-}
-
-gr_pair_kernel granula__hertz_kernel(int rolling, int damping) {
-  if (rolling) return damping ? k_roll_damp : k_roll;
-  return damping ? k_damp : k_plain;
-}
+GR_DEFINE_KERNELS(GR_LAW_HERTZ, granula__hertz_kernel)

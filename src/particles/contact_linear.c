@@ -23,23 +23,7 @@
 #include <string.h>
 
 /* The kernels: the batched engine of contact_common.h with the linear law. */
-static void k_plain(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) {
-  gr_contact_range(ps, b, e, w, GR_LAW_LINEAR, 0, 0);
-}
-static void k_roll(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) {
-  gr_contact_range(ps, b, e, w, GR_LAW_LINEAR, 1, 0);
-}
-static void k_damp(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) {
-  gr_contact_range(ps, b, e, w, GR_LAW_LINEAR, 0, 1);
-}
-static void k_roll_damp(granula_particles *ps, int64_t b, int64_t e, gr_worker *w) {
-  gr_contact_range(ps, b, e, w, GR_LAW_LINEAR, 1, 1);
-}
-
-gr_pair_kernel granula__linear_kernel(int rolling, int damping) {
-  if (rolling) return damping ? k_roll_damp : k_roll;
-  return damping ? k_damp : k_plain;
-}
+GR_DEFINE_KERNELS(GR_LAW_LINEAR, granula__linear_kernel)
 
 int granula_particles_set_energy_tracking(granula_particles *ps, int on) {
   if (!ps) return GRANULA_E_INVALID;
