@@ -6,9 +6,12 @@
  *     included, at intervals 10, 50, 100, sequential and concurrent, against DEM alone;
  *  3. speed against error: the single-sphere settling of Ch. 6.2.1 (terminal slip vs the
  *     0.2815 m/s of Eq. 6.20) for each interval, mode and porosity method.
+ * Parts 2 runs every case with the energy bookkeeping on (the default) and off
+ * (granula_particles_set_energy_tracking): the overhead is stated against the DEM alone at the
+ * same setting.
  * One thread per context (concurrent mode requires it).  The machine is shared and has 2
  * cores: each number is the best of `reps` runs.
- * Usage: bench_coupler [reps=3] [dem_steps=2000] */
+ * Usage: bench_coupler [reps=3] [dem_steps=2000] [parts=123] (digits: which parts run) */
 #include "granula.h"
 
 #include <math.h>
@@ -73,7 +76,7 @@ typedef struct {
   granula_coupler *c;
 } scene;
 
-static void sed_scene(scene *sc, int with_fluid) {
+static void sed_scene(scene *sc, int with_fluid, int energy) {
   memset(sc, 0, sizeof *sc);
   CHECK(NULL, granula_ctx_create(NULL, NULL, &sc->ctx));
   granula_ctx *ctx = sc->ctx;
@@ -97,6 +100,7 @@ static void sed_scene(scene *sc, int with_fluid) {
   static int mats[NSED];
   for (int i = 0; i < NSED; i++) mats[i] = mat;
   CHECK(ctx, granula_particles_add(sc->ps, NSED, sed_pos, NULL, sed_rad, mats, NULL));
+  CHECK(ctx, granula_particles_set_energy_tracking(sc->ps, energy));
   if (!with_fluid) return;
   const int64_t n[3] = {5, 5, 200};
   CHECK(ctx, granula_grid_create(ctx, n, lo, hi, &sc->g));
@@ -120,13 +124,13 @@ static double last_split[3], last_iters[2];
 
 /* ns per particle-step of the DEM alone with (drag != 0) or without the drag fields set: what
  * the particle engine itself pays for the fluid forces */
-static double run_dem(int drag, long dem_steps, int reps) {
+static double run_dem(int drag, int energy, long dem_steps, int reps) {
   double best = INFINITY;
   static double cc[NSED], uu[3 * NSED];
   for (int i = 0; i < NSED; i++) cc[i] = 3e-4; /* a typical c of these grains, kg/s */
   for (int r = 0; r < reps; r++) {
     scene sc;
-    sed_scene(&sc, 0);
+    sed_scene(&sc, 0, energy);
     if (drag) {
       CHECK(sc.ctx, granula_particles_set(sc.ps, GRANULA_P_DRAG_COEFF, 0, NSED, cc));
       CHECK(sc.ctx, granula_particles_set(sc.ps, GRANULA_P_DRAG_VELOCITY, 0, NSED, uu));
@@ -142,11 +146,11 @@ static double run_dem(int drag, long dem_steps, int reps) {
 }
 
 /* ns per particle-step */
-static double run_sed(int with_fluid, int interval, int mode, int method, long dem_steps, int reps) {
+static double run_sed(int with_fluid, int interval, int mode, int method, int energy, long dem_steps, int reps) {
   double best = INFINITY;
   for (int r = 0; r < reps; r++) {
     scene sc;
-    sed_scene(&sc, with_fluid);
+    sed_scene(&sc, with_fluid, energy);
     if (with_fluid) {
       CHECK(sc.ctx, granula_coupler_set_substeps(sc.c, interval));
       CHECK(sc.ctx, granula_coupler_set_mode(sc.c, mode));
@@ -216,15 +220,16 @@ static double settle(int interval, int mode, int method, double *secs) {
 int main(int argc, char **argv) {
   int reps = argc > 1 ? atoi(argv[1]) : 3;
   long dem_steps = argc > 2 ? atol(argv[2]) : 2000;
+  const char *parts = argc > 3 ? argv[3] : "123";
   if (reps < 1) reps = 1;
   make_sediment();
 
   /* 1. porosity kernels through the public path: coupler_update on the sedimentation scene */
   printf("coupler bench (best of %d; 1 thread per context; shared 2-core machine)\n", reps);
-  for (int method = 1; method <= 2; method++) {
+  for (int method = 1; method <= 2 && strchr(parts, '1'); method++) {
     double best = INFINITY;
     scene sc;
-    sed_scene(&sc, 1);
+    sed_scene(&sc, 1, 1);
     CHECK(sc.ctx, granula_coupler_set_porosity(sc.c, method, 0, 0.05));
     for (int r = 0; r < reps; r++) {
       double t0 = now();
@@ -236,29 +241,57 @@ int main(int argc, char **argv) {
     scene_free(&sc);
   }
 
-  /* 2. coupled throughput */
-  printf("\nsedimentation, %d spheres, 5x5x200 cells, %ld DEM steps of 1e-7 s:\n", NSED, dem_steps);
-  double dem = run_dem(0, dem_steps, reps), demd = run_dem(1, dem_steps, reps);
-  printf("  DEM alone:                        %8.1f ns/particle-step\n", dem);
-  printf("  DEM alone with the drag fields:   %8.1f ns/particle-step (the particle engine's exact drag relaxation)\n",
-         demd);
-  printf("  interval  mode        porosity   ns/particle-step  overhead vs DEM (vs DEM+drag)   time split DEM/fluid/coupling"
-         "   fluid iters (p, mom)\n");
-  const int ints[3] = {10, 50, 100};
-  for (int i = 0; i < 3; i++)
-    for (int mode = 1; mode <= 2; mode++) {
-      double t = run_sed(1, ints[i], mode, GRANULA_POROSITY_OVERLAP, dem_steps, reps);
-      double sum = last_split[0] + last_split[1] + last_split[2];
-      printf("  %8d  %-10s  %-9s  %16.1f  %+14.1f%% (%+7.1f%%)     %4.0f%% / %4.0f%% / %4.0f%%          %3.0f, %3.0f\n",
-             ints[i], mode == 1 ? "sequential" : "concurrent", "overlap", t, 100 * (t / dem - 1), 100 * (t / demd - 1),
-             100 * last_split[0] / sum, 100 * last_split[1] / sum, 100 * last_split[2] / sum, last_iters[0],
-             last_iters[1]);
+  /* 2. coupled throughput, energy bookkeeping on and off.  The cases run round-robin (one run of
+   * each per round, `reps` rounds, best per case), so that a slow phase of the shared machine
+   * hits every case alike and the ratios to the DEM alone stay meaningful. */
+  if (strchr(parts, '2')) {
+    enum { NCASE = 9 };
+    const int ints[3] = {10, 50, 100};
+    double best[2][NCASE], split[2][NCASE][3], iters[2][NCASE][2];
+    for (int en = 0; en < 2; en++)
+      for (int k = 0; k < NCASE; k++) best[en][k] = INFINITY;
+    for (int r = 0; r < reps; r++)
+      for (int en = 0; en < 2; en++)
+        for (int k = 0; k < NCASE; k++) {
+          /* case 0: DEM alone, 1: DEM alone with drag fields, 2..7: interval x mode, 8: centroid */
+          const int energy = 1 - en;
+          double t;
+          if (k < 2)
+            t = run_dem(k, energy, dem_steps, 1);
+          else if (k < 8)
+            t = run_sed(1, ints[(k - 2) / 2], 1 + (k - 2) % 2, GRANULA_POROSITY_OVERLAP, energy, dem_steps, 1);
+          else
+            t = run_sed(1, 100, 1, GRANULA_POROSITY_CENTROID, energy, dem_steps, 1);
+          if (t < best[en][k]) {
+            best[en][k] = t;
+            for (int q = 0; q < 3; q++) split[en][k][q] = last_split[q];
+            iters[en][k][0] = last_iters[0], iters[en][k][1] = last_iters[1];
+          }
+        }
+    printf("\nsedimentation, %d spheres, 5x5x200 cells, %ld DEM steps of 1e-7 s:\n", NSED, dem_steps);
+    for (int en = 0; en < 2; en++) {
+      const double dem = best[en][0], demd = best[en][1];
+      printf(" energy tracking %s:\n", en == 0 ? "on (default)" : "off");
+      printf("  DEM alone:                        %8.1f ns/particle-step\n", dem);
+      printf("  DEM alone with the drag fields:   %8.1f ns/particle-step (%+.1f%%: the particle engine's exact drag "
+             "relaxation)\n",
+             demd, 100 * (demd / dem - 1));
+      printf("  interval  mode        porosity   ns/particle-step  overhead vs DEM (vs DEM+drag)   time split "
+             "DEM/fluid/coupling   fluid iters (p, mom)\n");
+      for (int k = 2; k < NCASE; k++) {
+        const double t = best[en][k], *sp = split[en][k], sum = sp[0] + sp[1] + sp[2];
+        printf("  %8d  %-10s  %-9s  %16.1f  %+14.1f%% (%+7.1f%%)     %4.0f%% / %4.0f%% / %4.0f%%          %3.0f, "
+               "%3.0f\n",
+               k < 8 ? ints[(k - 2) / 2] : 100, k < 8 && (k - 2) % 2 ? "concurrent" : "sequential",
+               k < 8 ? "overlap" : "centroid", t, 100 * (t / dem - 1), 100 * (t / demd - 1), 100 * sp[0] / sum,
+               100 * sp[1] / sum, 100 * sp[2] / sum, iters[en][k][0], iters[en][k][1]);
+      }
     }
-  double tc = run_sed(1, 100, 1, GRANULA_POROSITY_CENTROID, dem_steps, reps);
-  printf("  %8d  %-10s  %-9s  %16.1f  %+14.1f%% (%+7.1f%%)\n", 100, "sequential", "centroid", tc, 100 * (tc / dem - 1),
-         100 * (tc / demd - 1));
+  }
 
   /* 3. speed against error */
+  if (!strchr(parts, '3')) return 0;
+  const int ints[3] = {10, 50, 100};
   printf("\nsingle-sphere settling to 0.2 s (D = 2 mm; error of the slip vs 0.2815 m/s):\n");
   printf("  interval  mode        porosity   error     wall s\n");
   for (int i = 0; i < 3; i++)

@@ -86,7 +86,7 @@ typedef struct {
   int fluid;
   int mode; /* gather: 0 = forces only into buffer cur, 1 = kick into cur^1, 2 = kick and drift the next
                step into the spare buffer */
-  int wext; /* the external work changes (fluid forces or moving walls) */
+  int wext; /* the external work is tracked and changes (fluid forces or moving walls, energy tracking on) */
   int ghosts; /* drift, gather mode 2: the pass also forwards the periodic images of its slots */
 } pass_arg;
 
@@ -106,10 +106,13 @@ static int GR_CTZ64(uint64_t m) {
  * FLUID = 2: plus the exact drag relaxation toward u with coefficient c:
  *   v <- v + om (u - v) + kf F,  om = 1 - e^-x,  kf = (dt/2) phi(x) / m,
  *   x = c dt / (2m),  phi(x) = (1 - e^-x)/x  (om, kf cached per slot).
- * Returns the work of F_ext and drag in this half kick (FLUID = 1: F_ext only). */
+ * WORK: returns the work of F_ext and drag in this half kick (FLUID = 1:
+ * F_ext only); without it (energy tracking off) only the velocity, by the
+ * same expressions: the trajectories do not depend on WORK. */
 GR_INLINE double half_kick(double *restrict vv, const double *restrict F, double h, double im, const int FLUID,
-                           const double *restrict fext, const double *restrict dk, const double *restrict u, double m) {
-  if (FLUID == 0) {
+                           const int WORK, const double *restrict fext, const double *restrict dk,
+                           const double *restrict u, double m) {
+  if (FLUID == 0 || (FLUID == 1 && !WORK)) {
     vv[0] += h * im * F[0];
     vv[1] += h * im * F[1];
     vv[2] += h * im * F[2];
@@ -125,15 +128,21 @@ GR_INLINE double half_kick(double *restrict vv, const double *restrict F, double
     return work;
   }
   const double om = dk[0], kf = dk[1];
-  for (int d = 0; d < 3; d++) vv[d] = v0[d] + om * (u[d] - v0[d]) + kf * F[d];
-  /* kinetic-energy change m dv.v_mid minus the share of contacts and gravity
-   * (fixed particles: v = 0, so nothing) */
-  double work = 0.0;
+  double t[3];
   for (int d = 0; d < 3; d++) {
-    const double vm = 0.5 * (v0[d] + vv[d]);
-    work += (m * (vv[d] - v0[d]) - h * (F[d] - fext[d])) * vm;
+    t[d] = u[d] - v0[d];
+    vv[d] = v0[d] + om * t[d] + kf * F[d];
   }
-  return work;
+  if (!WORK) return 0.0;
+  /* the impulse of drag and F_ext, J = m dv - (dt/2)(F - F_ext), taken
+   * apart: J = m om (u - v0) + (m kf - dt/2) F + (dt/2) F_ext (no
+   * cancellation between m dv and the contact and gravity impulse); its
+   * work is J.v_mid (fixed particles: m om = 0 and v = 0, so nothing).  In
+   * the fused kick the factors and the F terms are shared by both halves. */
+  const double A = m * om, B = m * kf - h;
+  const double j0 = A * t[0] + (B * F[0] + h * fext[0]), j1 = A * t[1] + (B * F[1] + h * fext[1]),
+               j2 = A * t[2] + (B * F[2] + h * fext[2]);
+  return 0.5 * (j0 * (v0[0] + vv[0]) + j1 * (v0[1] + vv[1]) + j2 * (v0[2] + vv[2]));
 }
 
 /* The drag factors om, kf of every slot for the current dt, and the scene's
@@ -175,7 +184,8 @@ GR_INLINE void drift_slot(double *restrict xo, const double *restrict xi, const 
 
 static void drift_sel(pass_arg *a, int64_t b, int64_t e, gr_worker *wk);
 
-GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, const int FLUID, const int PRED) {
+GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, const int FLUID, const int WORK,
+                           const int PRED) {
   const int c = ps->cur, n = c ^ 1;
   const double *restrict xc = ps->x[c], *restrict vc = ps->v[c], *restrict wc = ps->w[c];
   const double *restrict fc = ps->f[c], *restrict tc = ps->t[c];
@@ -190,9 +200,9 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
   int64_t bx = wk->bad_x;
   for (int64_t s = b; s < e; s++) {
     double vv[3] = {vc[3 * s], vc[3 * s + 1], vc[3 * s + 2]};
-    double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, FLUID ? fext + 3 * s : NULL, FLUID ? dk + 2 * s : NULL,
-                            FLUID ? du + 3 * s : NULL, FLUID == 2 ? mass[s] : 0.0);
-    if (FLUID) wextn[s] = wextc[s] + work;
+    double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, WORK, FLUID ? fext + 3 * s : NULL,
+                            FLUID ? dk + 2 * s : NULL, FLUID ? du + 3 * s : NULL, FLUID == 2 && WORK ? mass[s] : 0.0);
+    if (FLUID && WORK) wextn[s] = wextc[s] + work;
     vn[3 * s] = vv[0];
     vn[3 * s + 1] = vv[1];
     vn[3 * s + 2] = vv[2];
@@ -223,22 +233,29 @@ static void drift_fn(void *arg, int64_t b, int64_t e, int worker) {
   }
 }
 
+/* the variant of the drift: fluid mode x work tracked (a->wext) x damping */
+#define GR_DRIFT_FLUID(P)                                                                                           \
+  do {                                                                                                               \
+    if (a->fluid == 2) {                                                                                             \
+      if (a->wext)                                                                                                   \
+        drift_range(a->ps, b, e, wk, 2, 1, P);                                                                       \
+      else                                                                                                           \
+        drift_range(a->ps, b, e, wk, 2, 0, P);                                                                       \
+    } else if (a->fluid == 1) {                                                                                      \
+      if (a->wext)                                                                                                   \
+        drift_range(a->ps, b, e, wk, 1, 1, P);                                                                       \
+      else                                                                                                           \
+        drift_range(a->ps, b, e, wk, 1, 0, P);                                                                       \
+    } else {                                                                                                         \
+      drift_range(a->ps, b, e, wk, 0, 0, P);                                                                         \
+    }                                                                                                                \
+  } while (0)
+
 static void drift_sel(pass_arg *a, int64_t b, int64_t e, gr_worker *wk) {
-  if (a->ps->use_damping) {
-    if (a->fluid == 2)
-      drift_range(a->ps, b, e, wk, 2, 1);
-    else if (a->fluid == 1)
-      drift_range(a->ps, b, e, wk, 1, 1);
-    else
-      drift_range(a->ps, b, e, wk, 0, 1);
-  } else {
-    if (a->fluid == 2)
-      drift_range(a->ps, b, e, wk, 2, 0);
-    else if (a->fluid == 1)
-      drift_range(a->ps, b, e, wk, 1, 0);
-    else
-      drift_range(a->ps, b, e, wk, 0, 0);
-  }
+  if (a->ps->use_damping)
+    GR_DRIFT_FLUID(1);
+  else
+    GR_DRIFT_FLUID(0);
 }
 
 /* Total force and torque of each owned particle: own pairs (in registers in
@@ -329,8 +346,8 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     T[3 * s + 2] = tz;
     if (!KICK) continue;
     double vv[3] = {vn[3 * s], vn[3 * s + 1], vn[3 * s + 2]};
-    double work = half_kick(vv, F + 3 * s, h, im[s], FLUID, FLUID ? fext + 3 * s : NULL, FLUID ? dk + 2 * s : NULL,
-                            FLUID ? du + 3 * s : NULL, m);
+    double work = half_kick(vv, F + 3 * s, h, im[s], FLUID, wext, FLUID ? fext + 3 * s : NULL,
+                            FLUID ? dk + 2 * s : NULL, FLUID ? du + 3 * s : NULL, m);
     vn[3 * s] = vv[0];
     vn[3 * s + 1] = vv[1];
     vn[3 * s + 2] = vv[2];
@@ -340,7 +357,7 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     wn[3 * s + 1] = w1;
     wn[3 * s + 2] = w2;
     dissn[s] = dissc[s] + o8[6];
-    if (FLUID)
+    if (FLUID && wext)
       wextn[s] += work + o8[7];
     else if (wext)
       wextn[s] = wextc[s] + o8[7];
@@ -355,9 +372,9 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     if (!DRIFT) continue;
     /* the next drift, as drift_range computes it from the committed state */
     double v2[3] = {vv[0], vv[1], vv[2]};
-    const double work2 = half_kick(v2, F + 3 * s, h, im[s], FLUID, FLUID ? fext + 3 * s : NULL, FLUID ? dk + 2 * s : NULL,
-                                   FLUID ? du + 3 * s : NULL, FLUID == 2 ? m : 0.0);
-    if (FLUID) wexts[s] = wextn[s] + work2;
+    const double work2 = half_kick(v2, F + 3 * s, h, im[s], FLUID, wext, FLUID ? fext + 3 * s : NULL,
+                                   FLUID ? dk + 2 * s : NULL, FLUID ? du + 3 * s : NULL, FLUID == 2 ? m : 0.0);
+    if (FLUID && wext) wexts[s] = wextn[s] + work2;
     vs[3 * s] = v2[0];
     vs[3 * s + 1] = v2[1];
     vs[3 * s + 2] = v2[2];
@@ -388,6 +405,22 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
   }
 }
 
+/* the kick variants with a fluid force: FLUID x work tracked (wext) as constants */
+#define GR_GATHER_FLUID(KICK, DRIFT, PRED)                                                                          \
+  do {                                                                                                               \
+    if (a->fluid == 2) {                                                                                             \
+      if (a->wext)                                                                                                   \
+        gather_range(ps, b, e, wk, 2, KICK, 1, DRIFT, PRED);                                                         \
+      else                                                                                                           \
+        gather_range(ps, b, e, wk, 2, KICK, 0, DRIFT, PRED);                                                         \
+    } else {                                                                                                         \
+      if (a->wext)                                                                                                   \
+        gather_range(ps, b, e, wk, 1, KICK, 1, DRIFT, PRED);                                                         \
+      else                                                                                                           \
+        gather_range(ps, b, e, wk, 1, KICK, 0, DRIFT, PRED);                                                         \
+    }                                                                                                                \
+  } while (0)
+
 static void gather_fn(void *arg, int64_t b, int64_t e, int worker) {
   pass_arg *a = arg;
   granula_particles *ps = a->ps;
@@ -398,24 +431,17 @@ static void gather_fn(void *arg, int64_t b, int64_t e, int worker) {
     else
       gather_range(ps, b, e, wk, 0, 0, 1, 0, 0);
   } else if (a->mode == 1) {
-    if (a->fluid == 2)
-      gather_range(ps, b, e, wk, 2, 1, 1, 0, 0);
-    else if (a->fluid == 1)
-      gather_range(ps, b, e, wk, 1, 1, 1, 0, 0);
+    if (a->fluid)
+      GR_GATHER_FLUID(1, 0, 0);
     else
       gather_range(ps, b, e, wk, 0, 1, a->wext, 0, 0);
   } else {
     const int pred = ps->use_damping;
-    if (a->fluid == 2) {
+    if (a->fluid) {
       if (pred)
-        gather_range(ps, b, e, wk, 2, 1, 1, 1, 1);
+        GR_GATHER_FLUID(1, 1, 1);
       else
-        gather_range(ps, b, e, wk, 2, 1, 1, 1, 0);
-    } else if (a->fluid == 1) {
-      if (pred)
-        gather_range(ps, b, e, wk, 1, 1, 1, 1, 1);
-      else
-        gather_range(ps, b, e, wk, 1, 1, 1, 1, 0);
+        GR_GATHER_FLUID(1, 1, 0);
     } else {
       if (pred)
         gather_range(ps, b, e, wk, 0, 1, a->wext, 1, 1);
@@ -470,7 +496,7 @@ static void swap_spare(granula_particles *ps, int b) {
   q = ps->x[b], ps->x[b] = ps->xs, ps->xs = q;
   q = ps->v[b], ps->v[b] = ps->vs, ps->vs = q;
   q = ps->w[b], ps->w[b] = ps->ws, ps->ws = q;
-  if (ps->fluid_mode) q = ps->wext[b], ps->wext[b] = ps->wexts, ps->wexts = q;
+  if (ps->fluid_mode && !ps->energy_off) q = ps->wext[b], ps->wext[b] = ps->wexts, ps->wexts = q;
 }
 
 /* The first offender (smallest slot) over all workers; -1 if none. */
@@ -529,11 +555,12 @@ static void setup_forces(granula_particles *ps, int forces) {
 static int unstable_message(granula_particles *ps, const char *fn, int bad);
 
 /* Whether the steps about to run change the external work (fluid forces or
- * a moving wall).  If not, the step leaves wext untouched: it makes both
- * buffers equal once (wext_synced) and then skips the array. */
+ * a moving wall, and the energy tracking on).  If not, the step leaves wext
+ * untouched: it makes both buffers equal once (wext_synced) and then skips
+ * the array. */
 static int wext_changes(granula_particles *ps) {
-  int moving = ps->fluid_mode != 0;
-  for (int w = 0; w < ps->nwall && !moving; w++)
+  int moving = ps->fluid_mode != 0 && !ps->energy_off;
+  for (int w = 0; w < ps->nwall && !moving && !ps->energy_off; w++)
     moving = ps->wall[w].active && (ps->wall[w].v[0] != 0 || ps->wall[w].v[1] != 0 || ps->wall[w].v[2] != 0);
   if (moving) {
     ps->wext_synced = 0;
