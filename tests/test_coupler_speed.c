@@ -80,12 +80,12 @@ static granula_particles *column(granula_ctx *c, int n, int damping) {
 /* fluid fields as a coupler sets them at an exchange: drag coefficients with a response time
  * m / c from 1e-2 s to 1 s (some particles without drag), an upward drag velocity, and a
  * buoyancy-like external force */
-static void set_fluid(granula_ctx *c, granula_particles *ps, int n, unsigned long long seed) {
+static void set_fluid(granula_ctx *c, granula_particles *ps, int n, int drag, unsigned long long seed) {
   double *cc = malloc(sizeof(double) * (size_t)n), *u = malloc(sizeof(double) * 3 * (size_t)n),
          *f = malloc(sizeof(double) * 3 * (size_t)n), *mass = malloc(sizeof(double) * (size_t)n);
   GR_OK(c, granula_particles_get(ps, GRANULA_P_MASS, 0, (int64_t)n, mass));
   for (int i = 0; i < n; i++) {
-    cc[i] = i % 7 == 3 ? 0.0 : mass[i] / (1e-2 * pow(100.0, urand(&seed)));
+    cc[i] = i % 7 == 3 || !drag ? 0.0 : mass[i] / (1e-2 * pow(100.0, urand(&seed)));
     u[3 * i] = 0.01 * (urand(&seed) - 0.5);
     u[3 * i + 1] = 0.01 * (urand(&seed) - 0.5);
     u[3 * i + 2] = 0.05 * urand(&seed);
@@ -111,7 +111,7 @@ static void same_state(granula_ctx *c, granula_particles *a, granula_particles *
 /* a with the bookkeeping on, b off from the start; steps in calls of uneven length (the first
  * step of a call drifts on its own, the others are fused into the previous kick), the fluid
  * fields changed between calls */
-static void on_off_run(int threads, int n, int damping) {
+static void on_off_run(int threads, int n, int damping, int drag) {
   granula_ctx *c = gr_ctx();
   GR_OK(c, granula_ctx_set_threads(c, threads));
   granula_particles *a = column(c, n, damping), *b = column(c, n, damping);
@@ -121,8 +121,8 @@ static void on_off_run(int threads, int n, int damping) {
   double wsum = 0.0; /* |work| of the drag and external forces, the scale of the balance */
   double ncont = 0.0; /* contacts seen at the ends of the calls */
   for (int k = 0; k < 6; k++) {
-    set_fluid(c, a, n, 100 + (unsigned long long)k);
-    set_fluid(c, b, n, 100 + (unsigned long long)k);
+    set_fluid(c, a, n, drag, 100 + (unsigned long long)k);
+    set_fluid(c, b, n, drag, 100 + (unsigned long long)k);
     const double w0 = meas(a, GRANULA_M_EXTERNAL_WORK);
     GR_OK(c, granula_particles_step(a, calls[k]));
     GR_OK(c, granula_particles_step(b, calls[k]));
@@ -138,8 +138,8 @@ static void on_off_run(int threads, int n, int damping) {
    * (velocity Verlet, O((dt/t_c)^2) per contact, ~1e-3 of the exchanged energy) and rounding.
    * A work term with the wrong sign or a missing factor would leave a residual of order wsum. */
   const double e1 = balance(a);
-  fprintf(stderr, "on_off_run(%d, %d, %d): residual %.3e J, work %.3e J, contacts %g, rebuilds %g\n", threads, n,
-          damping, e1 - e0, wsum, ncont, meas(a, GRANULA_M_REBUILDS));
+  fprintf(stderr, "on_off_run(%d, %d, %d, %d): residual %.3e J, work %.3e J, contacts %g, rebuilds %g\n", threads, n,
+          damping, drag, e1 - e0, wsum, ncont, meas(a, GRANULA_M_REBUILDS));
   ck_assert(meas(a, GRANULA_M_REBUILDS) >= 2); /* the permutation at a rebuild is covered */
   ck_assert(ncont > n / 4); /* the contact kernels took part */
   ck_assert_msg(wsum > 1e-6, "drag work %g too small for the test to mean anything", wsum);
@@ -161,15 +161,19 @@ static void on_off_run(int threads, int n, int damping) {
   granula_ctx_destroy(c);
 }
 
-START_TEST(drag_energy_off_same_trajectory) { on_off_run(1, 320, 0); }
+START_TEST(drag_energy_off_same_trajectory) { on_off_run(1, 320, 0, 1); }
 END_TEST
 
-START_TEST(drag_energy_off_same_trajectory_damped) { on_off_run(1, 320, 1); }
+START_TEST(drag_energy_off_same_trajectory_damped) { on_off_run(1, 320, 1, 1); }
+END_TEST
+
+/* F_ext without drag: the engine's plain kick plus F_ext (fluid mode 1) */
+START_TEST(external_force_energy_off_same_trajectory) { on_off_run(1, 320, 0, 0); }
 END_TEST
 
 /* 2 threads and more than 2048 particles: the multi-threaded region (kick and next drift fused
  * per worker, spinning barriers) */
-START_TEST(drag_energy_off_same_trajectory_threads) { on_off_run(2, 2112, 0); }
+START_TEST(drag_energy_off_same_trajectory_threads) { on_off_run(2, 2112, 0, 1); }
 END_TEST
 
 /* ------------------------------------------------------------ coupled */
@@ -267,6 +271,7 @@ Suite *granula_suite_coupler_speed(void) {
   tcase_set_timeout(t, 240);
   tcase_add_test(t, drag_energy_off_same_trajectory);
   tcase_add_test(t, drag_energy_off_same_trajectory_damped);
+  tcase_add_test(t, external_force_energy_off_same_trajectory);
   tcase_add_test(t, drag_energy_off_same_trajectory_threads);
   tcase_add_test(t, coupled_energy_off_same_trajectory);
   suite_add_tcase(s, t);

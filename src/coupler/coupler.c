@@ -243,8 +243,11 @@ static int apply_forces(granula_coupler *c, const int64_t *fids, int64_t fnp) {
   if (np == 0) return GRANULA_OK;
   const double *fx = c->fext;
   if (fnp == np && (fids == c->ids || memcmp(fids, c->ids, (size_t)np * sizeof *fids) == 0)) {
-    memcpy(c->cpn, c->cp, (size_t)np * sizeof *c->cp);
-    memcpy(c->upn, c->up, (size_t)np * 3 * sizeof *c->up);
+    /* the computed forces become the applied ones by a swap (the old applied buffer is dead: the
+     * next compute_forces overwrites cp, up entirely) */
+    double *t = c->cpn;
+    c->cpn = c->cp, c->cp = t;
+    t = c->upn, c->upn = c->up, c->up = t;
   } else {
     /* gpl (interpolated grad p) is free here: the remapped external force goes there */
     int64_t i = 0;
