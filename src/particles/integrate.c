@@ -102,6 +102,24 @@ static int GR_CTZ64(uint64_t m) {
 }
 #endif
 
+/* The work of drag and F_ext in a half kick from v0 to v1 (FLUID = 2): the
+ * impulse J = m dv - (dt/2)(F - F_ext) taken apart,
+ *   J = A (u - v0) + K,  A = m om,  K = (m kf - dt/2) F + (dt/2) F_ext
+ * (no cancellation between m dv and the contact and gravity impulse), times
+ * v_mid; fixed particles: A = 0 and v = 0, so nothing.  The fused kick
+ * computes A and K once for both of its half kicks. */
+GR_INLINE void drag_work_factors(const double *restrict F, const double *restrict fext, double om, double kf,
+                                 double m, double h, double *A, double K[3]) {
+  const double B = m * kf - h;
+  *A = m * om;
+  for (int d = 0; d < 3; d++) K[d] = B * F[d] + h * fext[d];
+}
+
+GR_INLINE double drag_work(const double *v0, const double *v1, const double *restrict u, double A, const double *K) {
+  return 0.5 * ((A * (u[0] - v0[0]) + K[0]) * (v0[0] + v1[0]) + (A * (u[1] - v0[1]) + K[1]) * (v0[1] + v1[1]) +
+                (A * (u[2] - v0[2]) + K[2]) * (v0[2] + v1[2]));
+}
+
 /* Half kick of velocity by dt/2 with force F (incl. gravity and F_ext),
  * FLUID = 2: plus the exact drag relaxation toward u with coefficient c:
  *   v <- v + om (u - v) + kf F,  om = 1 - e^-x,  kf = (dt/2) phi(x) / m,
@@ -128,21 +146,11 @@ GR_INLINE double half_kick(double *restrict vv, const double *restrict F, double
     return work;
   }
   const double om = dk[0], kf = dk[1];
-  double t[3];
-  for (int d = 0; d < 3; d++) {
-    t[d] = u[d] - v0[d];
-    vv[d] = v0[d] + om * t[d] + kf * F[d];
-  }
+  for (int d = 0; d < 3; d++) vv[d] = v0[d] + om * (u[d] - v0[d]) + kf * F[d];
   if (!WORK) return 0.0;
-  /* the impulse of drag and F_ext, J = m dv - (dt/2)(F - F_ext), taken
-   * apart: J = m om (u - v0) + (m kf - dt/2) F + (dt/2) F_ext (no
-   * cancellation between m dv and the contact and gravity impulse); its
-   * work is J.v_mid (fixed particles: m om = 0 and v = 0, so nothing).  In
-   * the fused kick the factors and the F terms are shared by both halves. */
-  const double A = m * om, B = m * kf - h;
-  const double j0 = A * t[0] + (B * F[0] + h * fext[0]), j1 = A * t[1] + (B * F[1] + h * fext[1]),
-               j2 = A * t[2] + (B * F[2] + h * fext[2]);
-  return 0.5 * (j0 * (v0[0] + vv[0]) + j1 * (v0[1] + vv[1]) + j2 * (v0[2] + vv[2]));
+  double A, K[3];
+  drag_work_factors(F, fext, om, kf, m, h, &A, K);
+  return drag_work(v0, vv, u, A, K);
 }
 
 /* The drag factors om, kf of every slot for the current dt, and the scene's
@@ -346,8 +354,15 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     T[3 * s + 2] = tz;
     if (!KICK) continue;
     double vv[3] = {vn[3 * s], vn[3 * s + 1], vn[3 * s + 2]};
-    double work = half_kick(vv, F + 3 * s, h, im[s], FLUID, wext, FLUID ? fext + 3 * s : NULL,
+    /* SHARE: the drag work of both half kicks from factors computed once
+     * (the same expressions as in half_kick: the same values) */
+    const int SHARE = FLUID == 2 && wext;
+    double Ak = 0.0, Kk[3] = {0.0, 0.0, 0.0};
+    if (SHARE) drag_work_factors(F + 3 * s, fext + 3 * s, dk[2 * s], dk[2 * s + 1], m, h, &Ak, Kk);
+    const double v0s[3] = {vv[0], vv[1], vv[2]};
+    double work = half_kick(vv, F + 3 * s, h, im[s], FLUID, wext && !SHARE, FLUID ? fext + 3 * s : NULL,
                             FLUID ? dk + 2 * s : NULL, FLUID ? du + 3 * s : NULL, m);
+    if (SHARE) work = drag_work(v0s, vv, du + 3 * s, Ak, Kk);
     vn[3 * s] = vv[0];
     vn[3 * s + 1] = vv[1];
     vn[3 * s + 2] = vv[2];
@@ -372,8 +387,9 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     if (!DRIFT) continue;
     /* the next drift, as drift_range computes it from the committed state */
     double v2[3] = {vv[0], vv[1], vv[2]};
-    const double work2 = half_kick(v2, F + 3 * s, h, im[s], FLUID, wext, FLUID ? fext + 3 * s : NULL,
-                                   FLUID ? dk + 2 * s : NULL, FLUID ? du + 3 * s : NULL, FLUID == 2 ? m : 0.0);
+    double work2 = half_kick(v2, F + 3 * s, h, im[s], FLUID, wext && !SHARE, FLUID ? fext + 3 * s : NULL,
+                             FLUID ? dk + 2 * s : NULL, FLUID ? du + 3 * s : NULL, FLUID == 2 ? m : 0.0);
+    if (SHARE) work2 = drag_work(vv, v2, du + 3 * s, Ak, Kk);
     if (FLUID && wext) wexts[s] = wextn[s] + work2;
     vs[3 * s] = v2[0];
     vs[3 * s + 1] = v2[1];
