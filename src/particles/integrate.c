@@ -341,11 +341,19 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     fx += m * gx;
     fy += m * gy;
     fz += m * gz;
+    /* the fluid fields of the slot in registers for both half kicks */
+    double fe[3] = {0.0, 0.0, 0.0}, dl[2] = {0.0, 0.0}, ul[3] = {0.0, 0.0, 0.0};
     if (FLUID) {
-      fx += fext[3 * s];
-      fy += fext[3 * s + 1];
-      fz += fext[3 * s + 2];
+      fe[0] = fext[3 * s], fe[1] = fext[3 * s + 1], fe[2] = fext[3 * s + 2];
+      fx += fe[0];
+      fy += fe[1];
+      fz += fe[2];
     }
+    if (FLUID == 2) {
+      dl[0] = dk[2 * s], dl[1] = dk[2 * s + 1];
+      ul[0] = du[3 * s], ul[1] = du[3 * s + 1], ul[2] = du[3 * s + 2];
+    }
+    const double Fl[3] = {fx, fy, fz};
     F[3 * s] = fx;
     F[3 * s + 1] = fy;
     F[3 * s + 2] = fz;
@@ -358,11 +366,10 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
      * (the same expressions as in half_kick: the same values) */
     const int SHARE = FLUID == 2 && wext;
     double Ak = 0.0, Kk[3] = {0.0, 0.0, 0.0};
-    if (SHARE) drag_work_factors(F + 3 * s, fext + 3 * s, dk[2 * s], dk[2 * s + 1], m, h, &Ak, Kk);
+    if (SHARE) drag_work_factors(Fl, fe, dl[0], dl[1], m, h, &Ak, Kk);
     const double v0s[3] = {vv[0], vv[1], vv[2]};
-    double work = half_kick(vv, F + 3 * s, h, im[s], FLUID, wext && !SHARE, FLUID ? fext + 3 * s : NULL,
-                            FLUID ? dk + 2 * s : NULL, FLUID ? du + 3 * s : NULL, m);
-    if (SHARE) work = drag_work(v0s, vv, du + 3 * s, Ak, Kk);
+    double work = half_kick(vv, Fl, h, im[s], FLUID, wext && !SHARE, fe, dl, ul, m);
+    if (SHARE) work = drag_work(v0s, vv, ul, Ak, Kk);
     vn[3 * s] = vv[0];
     vn[3 * s + 1] = vv[1];
     vn[3 * s + 2] = vv[2];
@@ -387,9 +394,8 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     if (!DRIFT) continue;
     /* the next drift, as drift_range computes it from the committed state */
     double v2[3] = {vv[0], vv[1], vv[2]};
-    double work2 = half_kick(v2, F + 3 * s, h, im[s], FLUID, wext && !SHARE, FLUID ? fext + 3 * s : NULL,
-                             FLUID ? dk + 2 * s : NULL, FLUID ? du + 3 * s : NULL, FLUID == 2 ? m : 0.0);
-    if (SHARE) work2 = drag_work(vv, v2, du + 3 * s, Ak, Kk);
+    double work2 = half_kick(v2, Fl, h, im[s], FLUID, wext && !SHARE, fe, dl, ul, FLUID == 2 ? m : 0.0);
+    if (SHARE) work2 = drag_work(vv, v2, ul, Ak, Kk);
     if (FLUID && wext) wexts[s] = wextn[s] + work2;
     vs[3 * s] = v2[0];
     vs[3 * s + 1] = v2[1];
