@@ -37,10 +37,10 @@ static double dt_fluid(const cp_bed *b, double i) {
   return dt < 5e-3 ? dt : 5e-3;
 }
 
-/* With a porosity that varies from cell to cell the steady state of the fluid solver depends on
- * its step (a grid issue, reproduced without the coupler; docs/theory-coupling.md): 22^3
- * lattice, thesis Di Felice, k = 0.497, 0.580, 0.735 m/s at 5e-3, 1e-3, 5e-4 s.  Those rows
- * (information only) use the same steps as the others and say so. */
+/* With a porosity that varies from cell to cell the steady state used to depend on the fluid
+ * step (22^3 lattice, thesis Di Felice: k = 0.497, 0.580, 0.735 m/s at 5e-3, 1e-3, 5e-4 s); since
+ * the boundary-face and exchange-term fixes (docs/theory-coupling.md section 9) it is 0.48693 m/s
+ * at all three.  Those rows stay information only (the references are for uniform beds). */
 static void flow_t(const cp_bed *b, int m, int method, double sm, double i, double t_max, cp_flow *f) {
   int st = cp_bed_flow(b, MODELS[m], method, sm, i, dt_fluid(b, i), t_max, f);
   if (st) {
@@ -105,8 +105,8 @@ int main(void) {
     snprintf(o, sizeof o, "%.4f m/s", k);
     snprintf(rf, sizeof rf, "%.4f (Eq. 6.11)", kref);
     snprintf(note, sizeof note, "22^3 spheres, lattice incommensurate with the cells; cell porosity %.3f..%.3f; fluid step "
-             "5e-3 s: with non-uniform porosity the fluid solver's steady state depends on its step (0.497, 0.580, "
-             "0.735 m/s at 5e-3, 1e-3, 5e-4 s without smoothing; a grid issue, see docs/theory-coupling.md); %s",
+             "5e-3 s; the steady value does not depend on the step (0.48693 m/s at 5e-3, 1e-3 and 5e-4 s without "
+             "smoothing; before the fixes of docs/theory-coupling.md section 9: 0.497, 0.580, 0.735); %s",
              f.nmin, f.nmax, sm ? "smoothing length one cell" : "no smoothing: the flow channels through the looser columns");
     vr_row(&r, EA, sm ? "thesis count 10648, smoothed, DF thesis" : "thesis count 10648, DF thesis", o, "0.48", rf,
            vr_relerr(e, sizeof e, k, kref), vr_now() - t0, VR_INFO, note);
