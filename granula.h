@@ -248,13 +248,16 @@ GRANULA_API int granula_particles_set_box(granula_particles *ps, const double lo
  * rebuilt when a particle (plus the fastest wall) has moved skin/2. */
 GRANULA_API int granula_particles_set_skin(granula_particles *ps, double skin);
 
-/* Energy bookkeeping of the contacts (on = 1, the default; 0 = off).  With
- * it on, every step counts the energy dissipated by friction slip, the
- * rolling cap and the dampers (GRANULA_M_DISSIPATED).  Off, the linear-law
- * kernels skip that work (about 5 % of the instructions of a step on a
- * flowing column) and GRANULA_M_DISSIPATED stays at the value reached
- * while it was on; forces, springs and every other output are bitwise the
- * same either way.  The Hertz-Mindlin kernels always count.  Returns
+/* Energy bookkeeping (on = 1, the default; 0 = off).  With it on, every
+ * step counts the energy dissipated by friction slip, the rolling cap and
+ * the dampers (GRANULA_M_DISSIPATED) and the work of drag, external forces
+ * and moving walls (GRANULA_M_EXTERNAL_WORK).  Off, the linear-law kernels
+ * skip the dissipation (about 5 % of the instructions of a step on a
+ * flowing column) and the kicks skip the work terms (about 30 % of a step
+ * with drag); GRANULA_M_DISSIPATED and GRANULA_M_EXTERNAL_WORK stay at the
+ * values reached while it was on.  Positions, velocities, forces, springs
+ * and every other output are bitwise the same either way.  The
+ * Hertz-Mindlin kernels always count dissipation.  Returns
  * GRANULA_E_INVALID for on other than 0 or 1. */
 GRANULA_API int granula_particles_set_energy_tracking(granula_particles *ps, int on);
 
