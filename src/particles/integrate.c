@@ -265,6 +265,13 @@ static void drift_sel(pass_arg *a, int64_t b, int64_t e, gr_worker *wk) {
     GR_DRIFT_FLUID(0);
 }
 
+/* Add the reaction (force, torque) of reverse-list entry q to ft and clear its flag. */
+GR_INLINE void take_reaction(unsigned char *restrict rfl, const double *restrict re, int64_t q, double *restrict ft) {
+  rfl[q] = 0;
+  const double *restrict r = re + 6 * q;
+  for (int d = 0; d < 6; d++) ft[d] += r[d];
+}
+
 /* Total force and torque of each owned particle: own pairs (in registers in
  * the kernel) + reactions gathered over the reverse list in ascending pair
  * order + gravity + external force; then the closing half kick. */
@@ -302,8 +309,7 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     }
 #endif
     const double *restrict o8 = own + 8 * s;
-    double fx = o8[0], fy = o8[1], fz = o8[2];
-    double tx = o8[3], ty = o8[4], tz = o8[5];
+    double ft[6] = {o8[0], o8[1], o8[2], o8[3], o8[4], o8[5]};
     const int64_t q0 = rf[s], len = rf[s + 1] - q0;
     if (len <= 8) {
       /* the flags of a short row in one word (the flag array has 16 bytes
@@ -314,28 +320,14 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
       while (fm) {
         const int64_t q = q0 + (GR_CTZ64(fm) >> 3);
         fm &= fm - 1;
-        rfl[q] = 0;
-        const double *restrict r = re + 6 * q;
-        fx += r[0];
-        fy += r[1];
-        fz += r[2];
-        tx += r[3];
-        ty += r[4];
-        tz += r[5];
+        take_reaction(rfl, re, q, ft);
       }
     } else {
-      for (int64_t q = q0; q < q0 + len; q++) {
-        if (!rfl[q]) continue;
-        rfl[q] = 0;
-        const double *restrict r = re + 6 * q;
-        fx += r[0];
-        fy += r[1];
-        fz += r[2];
-        tx += r[3];
-        ty += r[4];
-        tz += r[5];
-      }
+      for (int64_t q = q0; q < q0 + len; q++)
+        if (rfl[q]) take_reaction(rfl, re, q, ft);
     }
+    double fx = ft[0], fy = ft[1], fz = ft[2];
+    const double tx = ft[3], ty = ft[4], tz = ft[5];
     const double m = mass[s];
     fx += m * gx;
     fy += m * gy;
