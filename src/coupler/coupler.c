@@ -333,10 +333,7 @@ static int fluid_step(granula_coupler *c, const double *src, const double *beta,
 static int pipeline_job(granula_coupler *c, double dt, int react, int weighed) {
   int st;
   /* the weights of the previous snapshot: w[cur], or w[cur ^ 1] if the new ones are built */
-  if (react) {
-    if ((st = granula_grid_get(c->g, GRANULA_G_VELOCITY, c->gu))) return st;
-    reaction(c, &c->w[weighed ? c->cur ^ 1 : c->cur], dt, c->fsrc, c->fbeta);
-  }
+  if (react) reaction(c, &c->w[weighed ? c->cur ^ 1 : c->cur], dt, c->fsrc, c->fbeta);
   if (!weighed) {
     c->cur ^= 1;
     if ((st = build_porosity(c))) return st;
@@ -715,10 +712,6 @@ int granula_coupler_step(granula_coupler *c, int64_t ncfd_steps) {
     c->time += c->dt_f;
   }
   if (react) { /* the reaction of the last interval waits for the next fluid step (what J_{b+1} would do first) */
-    if ((st = granula_grid_get(c->g, GRANULA_G_VELOCITY, c->gu))) {
-      c->ready = 0;
-      return st;
-    }
     reaction(c, &c->w[c->cur], c->dt_f, c->fsrc, c->fbeta);
     c->pending = 1;
   }
