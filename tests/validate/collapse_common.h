@@ -113,6 +113,11 @@ static inline double cc_now(void) {
 static inline double cc_lube_runout_lo(double a) { return a <= 1.8 ? 1.2 * a : a <= 2.8 ? fmin(1.2 * a, 1.9 * pow(a, 2.0 / 3.0)) : 1.9 * pow(a, 2.0 / 3.0); }
 static inline double cc_lube_runout_hi(double a) { return a <= 1.8 ? 1.2 * a : a <= 2.8 ? fmax(1.2 * a, 1.9 * pow(a, 2.0 / 3.0)) : 1.9 * pow(a, 2.0 / 3.0); }
 static inline double cc_lube_runout(double a) { return 0.5 * (cc_lube_runout_lo(a) + cc_lube_runout_hi(a)); }
+/* relative error of a runout r at aspect ratio a against Lube, 0 inside the transition band */
+static inline double cc_lube_runout_err(double r, double a) {
+  const double lo = cc_lube_runout_lo(a), hi = cc_lube_runout_hi(a), ref = r < lo ? lo : r > hi ? hi : r;
+  return (r - ref) / ref;
+}
 static inline double cc_lube_height(double a) { return a <= 1.15 ? a : pow(a, 0.4); }
 
 /* Brown and Lawler (2003) drag coefficient, Zhao thesis Eq. 5.21 */

@@ -211,8 +211,7 @@ static int part_series(const size_t *J, int ns, double shrink, double wall_all) 
     if (fr)
       fprintf(fr, "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.1f,%zu\n", am, rm, rlo, rhi, hm, hlo, hhi, lr, lh,
               q[0].S, q[0].n_grains);
-    double ref = rm < llo ? llo : rm > lhi ? lhi : rm;
-    double err = (rm - ref) / ref;
+    double err = cc_lube_runout_err(rm, am);
     char qn[96], rs[128];
     snprintf(qn, sizeof qn, "(L_f-L0)/L0 at a = %.2f", am);
     snprintf(rs, sizeof rs, "%.2f (%.2f-%.2f, sd %.2f)", rm, rlo, rhi, rsd);
@@ -511,11 +510,8 @@ static int part_calib(const size_t *Jc, const size_t *Js, int ns, double shrink)
     }
     for (int s = 0; s < ns; s++) wall += q[s].cpu;
     double lh = cc_lube_height(am), llo = cc_lube_runout_lo(am), lhi = cc_lube_runout_hi(am);
-    double ref = rm < llo ? llo : rm > lhi ? lhi : rm, err = (rm - ref) / ref;
-    if (A_LIST[ia] >= 3) {
-      double ref1 = r1 < llo ? llo : r1 > lhi ? lhi : r1;
-      e2 += fabs(err), e1 += fabs((r1 - ref1) / ref1), nbig++;
-    }
+    const double err = cc_lube_runout_err(rm, am);
+    if (A_LIST[ia] >= 3) e2 += fabs(err), e1 += fabs(cc_lube_runout_err(r1, am)), nbig++;
     if (fr) fprintf(fr, "%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f\n", am, rm, rlo, rhi, hm, hlo, hhi, r1, h1);
     char qn[96], rs[128];
     snprintf(qn, sizeof qn, "eta = %.1f: (L_f-L0)/L0 at a = %.2f", CALIB_ETA, am);
