@@ -607,7 +607,10 @@ GRANULA_API int granula_coupler_set_porosity(granula_coupler *c, int method, dou
  * (default 100).  The grid's time step is set to k times the DEM's. */
 GRANULA_API int granula_coupler_set_substeps(granula_coupler *c, int k);
 /* GRANULA_COUPLE_SEQUENTIAL or GRANULA_COUPLE_CONCURRENT.  Concurrent mode
- * runs the fluid on a thread of the coupler's own; it requires that ps and
+ * runs the fluid on a thread of the coupler's own (started at the first
+ * concurrent exchange, asleep between jobs, joined by
+ * granula_coupler_destroy; if it cannot be started, the step logs a
+ * warning and runs the same jobs on the caller); it requires that ps and
  * g do not share a thread pool at the same time, so if the coupler's
  * context has more than one thread the step returns GRANULA_E_STATE (give
  * ps and g separate contexts, or keep one thread per context). */

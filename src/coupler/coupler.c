@@ -25,8 +25,9 @@
  * Concurrent mode (the parallel data exchange of Zhao thesis Ch. 3.5): at
  * exchange b the DEM thread only takes a snapshot S_b of the particle state
  * (ids, positions, velocities), applies the forces P_b that the fluid
- * thread computed during the previous interval, and starts the fluid
- * thread on job J_b while it runs DEM interval b.  J_b does all the
+ * thread computed during the previous interval, and posts job J_b to the
+ * fluid thread (fluid_worker: one per coupler, kept between jobs) while it
+ * runs DEM interval b.  J_b does all the
  * coupling work from the snapshots: the reaction of interval b-1 (steps 3,
  * with the weights of S_{b-1}), the weights and porosity of S_b, the fluid
  * step over interval b-1, and the forces P_{b+1} from the fluid at t_b
@@ -51,13 +52,6 @@
 int granula__particles_use(granula_particles *ps, int delta);
 int granula__grid_use(granula_grid *g, int delta);
 
-struct fluid_job {
-  granula_coupler *c;
-  double dt;
-  int react;  /* compute the reaction of the interval that ended at the snapshot (else: fsrc/fbeta as they are) */
-  int weighed; /* the weights and porosity of the snapshot are already built (by the DEM thread) */
-  int status;
-};
 
 /* struct granula_coupler: coupler_internal.h (shared with checkpoint.c) */
 
@@ -342,10 +336,95 @@ static int pipeline_job(granula_coupler *c, double dt, int react, int weighed) {
   return GRANULA_OK;
 }
 
-static void *fluid_thread(void *arg) {
-  struct fluid_job *j = arg;
-  j->status = pipeline_job(j->c, j->dt, j->react, j->weighed);
+/* The fluid thread of concurrent mode: runs the posted jobs one at a time, sleeping on fgo in
+ * between, until granula_coupler_destroy sets fquit.  It touches only what pipeline_job touches. */
+static void *fluid_worker(void *arg) {
+  granula_coupler *c = arg;
+  pthread_mutex_lock(&c->fmu);
+  for (;;) {
+    while (!c->fposted && !c->fquit) pthread_cond_wait(&c->fgo, &c->fmu);
+    if (!c->fposted) break; /* quit, nothing posted */
+    c->fposted = 0;
+    pthread_mutex_unlock(&c->fmu);
+    const int st = pipeline_job(c, c->job_dt, c->job_react, c->job_weighed);
+    pthread_mutex_lock(&c->fmu);
+    c->job_status = st;
+    atomic_store_explicit(&c->fdone_flag, 1, memory_order_release);
+    pthread_cond_signal(&c->fdone);
+  }
+  pthread_mutex_unlock(&c->fmu);
   return NULL;
+}
+
+/* the fluid thread, started once per coupler (a thread per exchange cost ~60 us of start and
+ * join on this machine); 1 if it runs, 0 if it could not be started (the caller then runs the
+ * jobs itself) */
+static int fluid_thread_start(granula_coupler *c) {
+  if (c->fth_state) return c->fth_state > 0;
+  c->fth_state = -1;
+  if (pthread_mutex_init(&c->fmu, NULL)) return 0;
+  if (pthread_cond_init(&c->fgo, NULL)) {
+    pthread_mutex_destroy(&c->fmu);
+    return 0;
+  }
+  if (pthread_cond_init(&c->fdone, NULL)) {
+    pthread_cond_destroy(&c->fgo);
+    pthread_mutex_destroy(&c->fmu);
+    return 0;
+  }
+  c->fposted = c->fquit = 0;
+  atomic_init(&c->fdone_flag, 1);
+  if (pthread_create(&c->fth, NULL, fluid_worker, c)) {
+    pthread_cond_destroy(&c->fdone);
+    pthread_cond_destroy(&c->fgo);
+    pthread_mutex_destroy(&c->fmu);
+    return 0;
+  }
+  c->fth_state = 1;
+  return 1;
+}
+
+static void fluid_thread_stop(granula_coupler *c) {
+  if (c->fth_state <= 0) return;
+  pthread_mutex_lock(&c->fmu);
+  c->fquit = 1;
+  pthread_cond_signal(&c->fgo);
+  pthread_mutex_unlock(&c->fmu);
+  pthread_join(c->fth, NULL);
+  pthread_cond_destroy(&c->fdone);
+  pthread_cond_destroy(&c->fgo);
+  pthread_mutex_destroy(&c->fmu);
+  c->fth_state = 0;
+}
+
+static void fluid_post(granula_coupler *c, double dt, int react, int weighed) {
+  pthread_mutex_lock(&c->fmu);
+  c->job_dt = dt, c->job_react = react, c->job_weighed = weighed, c->job_status = GRANULA_OK;
+  atomic_store_explicit(&c->fdone_flag, 0, memory_order_relaxed);
+  c->fposted = 1;
+  pthread_cond_signal(&c->fgo);
+  pthread_mutex_unlock(&c->fmu);
+}
+
+/* waits for the posted job: a spin of up to 50 us (the job usually ends while the DEM runs; when
+ * the fluid is the slower side, a sleep and wake-up would add their latency), then a sleep */
+static int fluid_wait(granula_coupler *c) {
+  double t0 = 0.0;
+  for (unsigned i = 0; !atomic_load_explicit(&c->fdone_flag, memory_order_acquire); i++) {
+    if ((i & 63) == 0) {
+      const double t = wall();
+      if (i == 0) t0 = t;
+      else if (t - t0 > 50e-6) break;
+    }
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
+  pthread_mutex_lock(&c->fmu);
+  while (!atomic_load_explicit(&c->fdone_flag, memory_order_acquire)) pthread_cond_wait(&c->fdone, &c->fmu);
+  const int st = c->job_status;
+  pthread_mutex_unlock(&c->fmu);
+  return st;
 }
 
 static int dem_interval(granula_coupler *c, double *dt) {
@@ -466,6 +545,7 @@ int granula_coupler_destroy(granula_coupler *c) {
         granula_particles_set(c->ps, GRANULA_P_EXTERNAL_FORCE, f, k, zero);
       }
   }
+  fluid_thread_stop(c);
   granula_ctx *ctx = c->ctx;
   if (retained) {
     granula__particles_use(c->ps, -1);
@@ -653,22 +733,22 @@ static int exchange_pipelined(granula_coupler *c, int react) {
     /* every allocation of the job is made here, on the calling thread */
     return granula__error(c->ctx, GRANULA_E_NOMEM, "granula_coupler_step: out of memory for the porosity weights");
   }
-  struct fluid_job job = {c, c->dt_f, react, weighed, GRANULA_OK};
-  pthread_t th;
   double t0 = wall();
-  int threaded = pthread_create(&th, NULL, fluid_thread, &job) == 0;
+  const int threaded = fluid_thread_start(c);
   if (!threaded) granula__log(c->ctx, GRANULA_LOG_WARN, "granula_coupler_step: no fluid thread, running sequentially");
+  else fluid_post(c, c->dt_f, react, weighed);
   int st_dem = dem_interval(c, &dt);
   double t1 = wall();
   c->t_dem += t1 - t0;
-  if (threaded) pthread_join(th, NULL);
-  else if (st_dem == GRANULA_OK) fluid_thread(&job); /* the job reads only the snapshots: same result */
+  int st_job = GRANULA_OK;
+  if (threaded) st_job = fluid_wait(c);
+  else if (st_dem == GRANULA_OK) st_job = pipeline_job(c, c->dt_f, react, weighed); /* reads only the snapshots: same result */
   double t2 = wall();
   c->t_fluid += t2 - t1; /* the part of the fluid thread's work not hidden behind the DEM */
   c->fluid_bound = t2 - t1 > 0.1 * (t1 - t0);
   c->pending = 0;
   if (st_dem) return st_dem;
-  if (job.status) return job.status;
+  if (st_job) return st_job;
   c->dt_f = dt;
   /* the forces J_b computed (aligned to S_b, now the start snapshot) are those of interval b+1 */
   if ((st = next_snapshot(c)) || (st = apply_forces(c, c->ids0, c->np0))) return st;

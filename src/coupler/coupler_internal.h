@@ -6,6 +6,8 @@
 #define GRANULA_COUPLER_INTERNAL_H
 
 #include "../core/core.h"
+#include <pthread.h>
+#include <stdatomic.h>
 
 /* ---- overlap_sphere_box.c ---- */
 
@@ -149,6 +151,17 @@ struct granula_coupler {
   double d_min_tau, d_st[2], d_re[2], d_vratio, d_por[2], d_solid[2], d_courant;
   double t_dem, t_fluid, t_couple; /* cumulative wall seconds */
   double last_imp[3];              /* momentum the last reaction gives the fluid (-sum of drag impulses) */
+
+  /* concurrent mode: the fluid thread, started at the first pipelined exchange and kept until
+   * granula_coupler_destroy, asleep on fgo between jobs (coupler.c, fluid_worker) */
+  pthread_t fth;
+  int fth_state; /* 0 not started, 1 running, -1 could not be started: the jobs run on the caller */
+  pthread_mutex_t fmu;
+  pthread_cond_t fgo, fdone;
+  int fposted, fquit;       /* under fmu */
+  atomic_int fdone_flag;    /* the posted job is finished (set under fmu, read spinning) */
+  double job_dt;            /* the posted job: pipeline_job(c, job_dt, job_react, job_weighed) */
+  int job_react, job_weighed, job_status;
 };
 
 #endif
