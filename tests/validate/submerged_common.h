@@ -80,12 +80,17 @@ typedef struct {
   int prep_frictionless;  /* 1: deposit (dense) with zero friction and rolling resistance, restored before
                              immersion (denser packing, as the thesis's dense triaxial samples, Ch. 4.3.1.1) */
   double n_interior;      /* porosity bound of the "interior" cells (inside the soil mass); 0: 0.6 */
+  double rest_T;          /* immersion rest of a dense column before release, in T = t (g/H0)^(1/2); 0: 0.3 */
+  const char *rest_csv;   /* time series of that rest (NULL: none; the rest then runs as one call) */
+  int cells_z;            /* vertical refinement: cells of height h / cells_z (0, 1: cubic cells) */
+  double rest_mu, rest_mu_T; /* viscosity (Pa s) during the first rest_mu_T (T) of the rest, then mu again (0: off):
+                                a more permeable bed drains the consolidation excess of the immersion faster */
 } sm_params;
 
 typedef struct {
   int ok;
   int64_t ngrains, nfloor, ncells[3];
-  double W, H0, n0, p0, h;
+  double W, H0, n0, p0, h, hz; /* hz: cell height */
   double runout, height;   /* (L_f - L0)/L0 and H_f/L0 at the end */
   double t_end, T_end;
   double base_max, base_min;  /* extremes over time of the base-probe excess pressure / p0 (cell max / min) */
@@ -114,6 +119,16 @@ typedef struct {
   int64_t nexch;                 /* exchanges after release */
   double snap_max, snap_min;     /* cells with grains, only at the snapshots T = 1, 2, 3, ... (a coarse sampling) */
   double frac_over;              /* fraction of the sample instants with some |u_e| > 0.04 p0 in a cell with grains */
+  /* the state at release (dense columns: after the immersion rest), excess / p0 */
+  double rest_T;                 /* the rest used, T */
+  double rel_base_mean, rel_base_max, rel_mass_max, rel_mass_min; /* base-row mean and largest cell; cells with grains */
+  double rel_ke, rel_vrms, rel_n; /* kinetic energy (J), sqrt(2 E_k / M) of the free grains (m/s), interior porosity */
+  double rest_settle;            /* settlement of the free grains' centre of mass during the rest, m (rest_csv only) */
+  double rest_efold;             /* e-folding time (T) of the base-row mean excess over the second half of the
+                                    rest (rest_csv only; 0: not measured or not decaying) */
+  /* the field averaged over each sample interval (as avg_*), at the bottom of the sample only (cells with grains):
+   * the bottom cell row under the initial column (x < L0), and the two bottom rows anywhere; T of the minimum */
+  double avgb_min, avgb2_min, avgb_minT, avgb2_minT;
 } sm_result;
 
 static inline double sm_now(void) {
@@ -209,6 +224,28 @@ static inline int sm_overlap_ratio(granula_particles *ps, double kn, double *rat
   return st;
 }
 
+/* mass-weighted mean height of the free (not fixed) grains, and their mass */
+static inline int sm_zcm(granula_particles *ps, double rho_s, double *zcm, double *mass) {
+  int64_t n;
+  int st = granula_particles_count(ps, &n);
+  if (st) return st;
+  double *pos = malloc(sizeof(double) * 3 * (size_t)n), *rad = malloc(sizeof(double) * (size_t)n);
+  double *fix = malloc(sizeof(double) * (size_t)n);
+  if (!pos || !rad || !fix) st = GRANULA_E_NOMEM;
+  if (!st) st = granula_particles_get(ps, GRANULA_P_POSITION, 0, n, pos);
+  if (!st) st = granula_particles_get(ps, GRANULA_P_RADIUS, 0, n, rad);
+  if (!st) st = granula_particles_get(ps, GRANULA_P_FIXED, 0, n, fix);
+  double m = 0, mz = 0;
+  for (int64_t i = 0; !st && i < n; i++)
+    if (fix[i] == 0) {
+      const double mi = rho_s * 4.0 / 3.0 * SM_PI * rad[i] * rad[i] * rad[i];
+      m += mi, mz += mi * pos[3 * i + 2];
+    }
+  *zcm = m > 0 ? mz / m : 0, *mass = m;
+  free(pos), free(rad), free(fix);
+  return st;
+}
+
 /* extremes of field f (n cells) over the cells with porosity por <= pmax; returns the cell of the max
  * and of the min in *imax / *imin (-1 if none) */
 static inline void sm_extremes(const double *f, const double *por, int64_t n, double pmax, double *mx, double *mn,
@@ -245,10 +282,11 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
   const double h = W / (P->cells_y > 0 ? P->cells_y : 1);
   const int64_t nx = (int64_t)ceil(P->xmax_factor * L0 / h);
   const double xmax = (double)nx * h;
-  const int64_t nz = (int64_t)ceil(P->depth_factor * H0 / h);
-  const double ztop = (double)nz * h;
+  const double hz = h / (P->cells_z > 1 ? P->cells_z : 1); /* cell height (h: cubic cells) */
+  const int64_t nz = (int64_t)ceil(P->depth_factor * H0 / hz);
+  const double ztop = (double)nz * hz;
   const double d10 = P->psd_table ? P->dscale : P->dmin;
-  R->W = W, R->H0 = H0, R->h = h;
+  R->W = W, R->H0 = H0, R->h = h, R->hz = hz;
 
   SM_TRY(granula_particles_create(ctx, &ps));
   {
@@ -451,7 +489,7 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
       double *ph = malloc(sizeof(double) * (size_t)(nx * P->cells_y * nz));
       if (!ph) goto fail;
       for (int64_t k = 0, m = 0; k < nz; k++)
-        for (int64_t c = 0; c < nx * P->cells_y; c++, m++) ph[m] = P->rho_f * G * (ztop - ((double)k + 0.5) * h);
+        for (int64_t c = 0; c < nx * P->cells_y; c++, m++) ph[m] = P->rho_f * G * (ztop - ((double)k + 0.5) * hz);
       int st = granula_grid_set(grid, GRANULA_G_PRESSURE, ph);
       free(ph);
       SM_TRY(st);
@@ -463,8 +501,65 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
     SM_TRY(granula_coupler_set_substeps(cp, P->substeps));
     SM_TRY(granula_coupler_set_porosity(cp, GRANULA_POROSITY_OVERLAP, P->smoothing * h, 0.05));
     if (!P->loose) { /* buoyancy unloads the contacts a little: let the column and the fluid settle */
-      int64_t nex = (int64_t)ceil(0.3 * tau / (P->dt * P->substeps));
-      SM_TRY(granula_coupler_step(cp, nex));
+      const double rest = P->rest_T > 0 ? P->rest_T : 0.3;
+      int64_t nex = (int64_t)ceil(rest * tau / (P->dt * P->substeps));
+      R->rest_T = rest;
+      if (!P->rest_csv && !(P->rest_mu > 0 && P->rest_mu_T > 0)) SM_TRY(granula_coupler_step(cp, nex));
+      else { /* the same exchanges in pieces, recording the state of the column at rest */
+        const double dte = P->dt * P->substeps;
+        const int64_t every = (int64_t)fmax(1.0, round(0.25 * tau / dte));
+        const int64_t nmu = P->rest_mu > 0 && P->rest_mu_T > 0 ? (int64_t)ceil(P->rest_mu_T * tau / dte) : 0;
+        const double rlo[3] = {0, 0, 0}, rhi[3] = {L0, W, hz}, qlo[3] = {0, 0, 0}, qhi[3] = {xmax, W, ztop};
+        const double plo[3] = {0.1 * L0, 0, zb + 0.1 * H0}, phi[3] = {0.9 * L0, W, zb + 0.9 * H0};
+        const double slo0[3] = {0, 0, zb}, shi0[3] = {L0, W, zb + 0.2 * H0};
+        FILE *rf = P->rest_csv ? fopen(P->rest_csv, "w") : NULL;
+        if (rf)
+          fprintf(rf, "# %s, immersion rest of %.4g T (tau = %.6g s, p0 = %.6g Pa; viscosity %.3g Pa s for the first "
+                      "%.4g T): T exch base_mean base_min base_max mass_min mass_max ke_J vrms_m_s n_interior "
+                      "sigzz_base settle_m mu (excess and sigma'_zz over p0; base: bottom cell row under the column; "
+                      "mass: cells of porosity <= 0.9; settle: fall of the free grains' centre of mass)\n",
+                  P->name, rest, tau, R->p0, P->rest_mu, nmu ? P->rest_mu_T : 0.0);
+        if (nmu) SM_TRY(granula_grid_set_fluid(grid, P->rho_f, P->rest_mu));
+        double z_start = 0, ubuf[2] = {0, 0}, Tbuf[2] = {0, 0};
+        int64_t done = 0, nextrec = 0;
+        for (;;) {
+          if (done == nextrec || done == nex) { /* record */
+            double pb0[GRANULA_PORE_COUNT] = {0}, pm0[GRANULA_PORE_COUNT] = {0}, sg[9], ke0, nn, zc, ms;
+            SM_TRY(granula_measure_excess_pressure(grid, datum, 0.0, rlo, rhi, 1.0, pb0));
+            SM_TRY(granula_measure_excess_pressure(grid, datum, 0.0, qlo, qhi, 0.9, pm0));
+            SM_TRY(granula_particles_measure(ps, GRANULA_M_KINETIC_TRANSLATIONAL, &ke0));
+            SM_TRY(granula_measure_porosity(ps, plo, phi, &nn, NULL));
+            SM_TRY(granula_measure_stress(ps, slo0, shi0, sg));
+            SM_TRY(sm_zcm(ps, P->rho_s, &zc, &ms));
+            if (done == 0) z_start = zc;
+            R->rest_settle = z_start - zc;
+            const double Tr = (double)done * dte / tau, ub = pb0[GRANULA_PORE_MEAN] / R->p0;
+            if (Tr <= 0.5 * rest + 1e-9) ubuf[0] = ub, Tbuf[0] = Tr; /* the last record of the first half */
+            ubuf[1] = ub, Tbuf[1] = Tr;
+            if (rf)
+              fprintf(rf, "%.6g %lld %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.3g\n", Tr, (long long)done, ub,
+                      pb0[GRANULA_PORE_MIN] / R->p0, pb0[GRANULA_PORE_MAX] / R->p0, pm0[GRANULA_PORE_MIN] / R->p0,
+                      pm0[GRANULA_PORE_MAX] / R->p0, ke0, sqrt(2 * ke0 / fmax(ms, 1e-300)), nn, sg[8] / R->p0,
+                      z_start - zc, done < nmu ? P->rest_mu : P->mu);
+            if (P->verbose && (done % (4 * every) == 0 || done == nex))
+              fprintf(stderr, "  %s rest: T = %6.2f  base mean %+.4f  max %+.4f  mass [%+.4f, %+.4f]  E_k %.3g J  n %.4f  "
+                              "sigma'_zz,base %.3f  settle %.3g m\n",
+                      P->name, Tr, ub, pb0[GRANULA_PORE_MAX] / R->p0, pm0[GRANULA_PORE_MIN] / R->p0,
+                      pm0[GRANULA_PORE_MAX] / R->p0, ke0, nn, sg[8] / R->p0, z_start - zc);
+            nextrec = nextrec < every ? (nextrec ? 2 * nextrec : 1) : nextrec + every; /* 1, 2, 4, ..., then 0.25 T */
+            if (nextrec > every && nextrec < 2 * every) nextrec = every;
+          }
+          if (done >= nex) break;
+          int64_t to = nextrec < nex ? nextrec : nex;
+          if (nmu && done < nmu && to > nmu) to = nmu;
+          SM_TRY(granula_coupler_step(cp, to - done));
+          done = to;
+          if (nmu && done == nmu) SM_TRY(granula_grid_set_fluid(grid, P->rho_f, P->mu));
+        }
+        if (rf) fclose(rf);
+        if (ubuf[0] > 0 && ubuf[1] > 0 && ubuf[1] < ubuf[0] && Tbuf[1] > Tbuf[0])
+          R->rest_efold = (Tbuf[1] - Tbuf[0]) / log(ubuf[0] / ubuf[1]);
+      }
     }
   }
   R->wall_prep = sm_now() - t_start;
@@ -490,6 +585,7 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
   R->base_max = R->mass_max = -HUGE_VAL, R->base_min = R->mass_min = HUGE_VAL, R->sig_base_max = 0;
   R->ex_max = R->exi_max = R->inti_max = R->avg_max = R->avgi_max = -HUGE_VAL;
   R->ex_min = R->exi_min = R->inti_min = R->avg_min = R->avgi_min = HUGE_VAL;
+  R->avgb_min = R->avgb2_min = HUGE_VAL;
   const double nint = P->n_interior > 0 ? P->n_interior : 0.6;
   double iv[4] = {0, 0, 0, 0}; /* the interval just run: every-exchange max / min, interval-mean max / min */
   const int64_t cy = P->cells_y > 0 ? P->cells_y : 1, ncell = nx * cy * nz;
@@ -498,7 +594,7 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
     f_acc = malloc(sizeof(double) * (size_t)ncell), f_nacc = malloc(sizeof(double) * (size_t)ncell);
     if (!f_ex || !f_por || !f_acc || !f_nacc) goto fail;
   }
-  const double elo[3] = {0, 0, 0}, ehi[3] = {L0, W, h}, alo[3] = {0, 0, 0}, ahi[3] = {xmax, W, ztop};
+  const double elo[3] = {0, 0, 0}, ehi[3] = {L0, W, hz}, alo[3] = {0, 0, 0}, ahi[3] = {xmax, W, ztop};
   const double slo[3] = {0, 0, zb}, shi[3] = {L0, W, zb + 0.2 * H0};
   enum { SM_NS = 8192 };
   static double ser_T[SM_NS], ser_u[SM_NS], ser_mx[SM_NS], ser_mn[SM_NS];
@@ -516,7 +612,11 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
       SM_TRY(granula_measure_excess_pressure(grid, datum, 0.0, elo, ehi, 1.0, pb));
       SM_TRY(granula_measure_excess_pressure(grid, datum, 0.0, alo, ahi, 0.9, pm));
       SM_TRY(granula_measure_excess_pressure(grid, datum, 0.0, alo, ahi, nint, pi));
-      if (sample == 0) R->ref0 = fmax(fabs(pm[GRANULA_PORE_MAX]), fabs(pm[GRANULA_PORE_MIN])) / R->p0;
+      if (sample == 0) {
+        R->ref0 = fmax(fabs(pm[GRANULA_PORE_MAX]), fabs(pm[GRANULA_PORE_MIN])) / R->p0;
+        R->rel_base_mean = pb[GRANULA_PORE_MEAN] / R->p0, R->rel_base_max = pb[GRANULA_PORE_MAX] / R->p0;
+        R->rel_mass_max = pm[GRANULA_PORE_MAX] / R->p0, R->rel_mass_min = pm[GRANULA_PORE_MIN] / R->p0;
+      }
       if (sample > 0 && pi[GRANULA_PORE_CELLS] > 0) {
         R->inti_max = fmax(R->inti_max, pi[GRANULA_PORE_MAX] / R->p0);
         R->inti_min = fmin(R->inti_min, pi[GRANULA_PORE_MIN] / R->p0);
@@ -534,6 +634,13 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
     SM_TRY(sm_height(ps, 0.0, xf + dhi, dhi, zb, &hf));
     T = (t - t0) / tau;
     ke_peak = fmax(ke_peak, ke);
+    if (sample == 0) { /* the state at release (read only) */
+      double zc, ms;
+      const double plo[3] = {0.1 * L0, 0, zb + 0.1 * H0}, phi[3] = {0.9 * L0, W, zb + 0.9 * H0};
+      SM_TRY(sm_zcm(ps, P->rho_s, &zc, &ms));
+      SM_TRY(granula_measure_porosity(ps, plo, phi, &R->rel_n, NULL));
+      R->rel_ke = ke, R->rel_vrms = sqrt(2 * ke / fmax(ms, 1e-300));
+    }
     if (nser < SM_NS)
       ser_T[nser] = T, ser_mx[nser] = pm[GRANULA_PORE_MAX] / R->p0, ser_mn[nser] = pm[GRANULA_PORE_MIN] / R->p0,
       ser_u[nser++] = pb[GRANULA_PORE_MEAN] / R->p0;
@@ -576,12 +683,12 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
         if (imx >= 0 && mx / R->p0 > R->ex_max) {
           SM_TRY(granula_particles_measure(ps, GRANULA_M_TIME, &tnow));
           R->ex_max = mx / R->p0, R->at_max[0] = (tnow - t0) / tau, R->at_max[3] = f_por[imx];
-          R->at_max[1] = ((double)(imx % nx) + 0.5) * h / L0, R->at_max[2] = ((double)(imx / (nx * cy)) + 0.5) * h / H0;
+          R->at_max[1] = ((double)(imx % nx) + 0.5) * h / L0, R->at_max[2] = ((double)(imx / (nx * cy)) + 0.5) * hz / H0;
         }
         if (imn >= 0 && mn / R->p0 < R->ex_min) {
           SM_TRY(granula_particles_measure(ps, GRANULA_M_TIME, &tnow));
           R->ex_min = mn / R->p0, R->at_min[0] = (tnow - t0) / tau, R->at_min[3] = f_por[imn];
-          R->at_min[1] = ((double)(imn % nx) + 0.5) * h / L0, R->at_min[2] = ((double)(imn / (nx * cy)) + 0.5) * h / H0;
+          R->at_min[1] = ((double)(imn % nx) + 0.5) * h / L0, R->at_min[2] = ((double)(imn / (nx * cy)) + 0.5) * hz / H0;
         }
         sm_extremes(f_ex, f_por, ncell, nint, &mx, &mn, &imx, &imn);
         if (imx >= 0) R->exi_max = fmax(R->exi_max, mx / R->p0), R->exi_min = fmin(R->exi_min, mn / R->p0);
@@ -592,6 +699,12 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
       sm_extremes(f_acc, f_nacc, ncell, 0.9, &mx, &mn, &imx, &imn);
       if (imx >= 0) iv[2] = mx / R->p0, iv[3] = mn / R->p0;
       if (imx >= 0) R->avg_max = fmax(R->avg_max, mx / R->p0), R->avg_min = fmin(R->avg_min, mn / R->p0);
+      for (int64_t c = 0; c < nx * cy * 2 && c < ncell; c++) { /* bottom rows (k = 0, 1), read only */
+        if (!(f_nacc[c] <= 0.9)) continue;
+        const double u = f_acc[c] / R->p0, Tm = T + P->T_sample; /* the interval ends at T + T_sample */
+        if (c < nx * cy && ((double)(c % nx) + 0.5) * h < L0 && u < R->avgb_min) R->avgb_min = u, R->avgb_minT = Tm;
+        if (u < R->avgb2_min) R->avgb2_min = u, R->avgb2_minT = Tm;
+      }
       sm_extremes(f_acc, f_nacc, ncell, nint, &mx, &mn, &imx, &imn);
       if (imx >= 0) R->avgi_max = fmax(R->avgi_max, mx / R->p0), R->avgi_min = fmin(R->avgi_min, mn / R->p0);
     } else
@@ -607,6 +720,8 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
   if (!cp) R->base_max = R->base_min = R->mass_max = R->mass_min = 0;
   if (!cp) R->ex_max = R->ex_min = R->exi_max = R->exi_min = R->inti_max = R->inti_min = 0;
   if (!cp) R->avg_max = R->avg_min = R->avgi_max = R->avgi_min = 0;
+  if (R->avgb_min == HUGE_VAL) R->avgb_min = 0;
+  if (R->avgb2_min == HUGE_VAL) R->avgb2_min = 0;
   /* running mean of the base-row mean over a window of 0.5 T (the sample-to-sample scatter is a
    * fluctuation of a few exchanges; the thesis shows snapshots of smooth fields) */
   for (int i = 1; i < nser; i++) {
