@@ -15,7 +15,7 @@
  *   LS_MU, LS_CG    fluid viscosity (0.1 Pa s) and coarse-graining factor alpha (100): the permeability
  *   LS_ETA          rolling coefficient eta (0.1; 0.2 is the triaxial calibration, docs/scene-triaxial-repose.md 7)
  *   LS_TMAX         end of the runs, T = t (g/H0)^(1/2) (30)
- *   LS_REST         immersion rest of the dense column before release, T (0.3); the rest is recorded in
+ *   LS_REST         immersion rest of the dense column before release, T (10; 0.3 before session 5); recorded in
  *                   <out>/<report>_rest.dat (LS2) and the state at release is a report row
  *   LS_REST_MU, LS_REST_MU_T  viscosity (Pa s) during the first LS_REST_MU_T (T) of that rest (off): a more
  *                   permeable bed drains the excess of the immersion faster; mu is restored for the rest of it
@@ -32,10 +32,16 @@ static double env_d(const char *k, double dflt) {
 
 static char prep_path[2][512], rest_path[512];
 
+/* immersion rest of the dense column before release, T: long enough for the excess of the immersion to drain
+ * (e-folding 2.8 T, docs/submerged.md "LS2: at rest at release"), as the thesis's column is at rest at T = 0
+ * (Ch. 7.6.3.5); 0.3 T until session 5 (runs named _rest0.3 since) */
+#define LS_REST_DEFAULT 10.0
+
 /* the rest variant and LS_TAG appended to a report name (nothing for the defaults: names of earlier runs kept) */
 static void rest_tag(char *name, size_t len) {
   size_t k = strlen(name);
-  if (env_d("LS_REST", 0.3) != 0.3) snprintf(name + k, len - k, "_rest%.3g", env_d("LS_REST", 0.3));
+  if (env_d("LS_REST", LS_REST_DEFAULT) != LS_REST_DEFAULT)
+    snprintf(name + k, len - k, "_rest%.3g", env_d("LS_REST", LS_REST_DEFAULT));
   k = strlen(name);
   if (env_d("LS_REST_MU", 0) > 0 && env_d("LS_REST_MU_T", 0) > 0)
     snprintf(name + k, len - k, "_rmu%.3g_%.3g", env_d("LS_REST_MU", 0), env_d("LS_REST_MU_T", 0));
@@ -62,7 +68,7 @@ static sm_params ls_params(int loose, uint64_t seed, const char *csv) {
   P.cells_y = 1, P.cells_z = (int)env_d("LS_CELLS_Z", 1), P.depth_factor = 1.4, P.smoothing = 0.5;
   P.T_min = 8, P.T_max = env_d("LS_TMAX", 30), P.T_sample = 0.25;
   P.csv = csv, P.verbose = 1;
-  P.rest_T = env_d("LS_REST", 0.3), P.rest_mu = env_d("LS_REST_MU", 0), P.rest_mu_T = env_d("LS_REST_MU_T", 0);
+  P.rest_T = env_d("LS_REST", LS_REST_DEFAULT), P.rest_mu = env_d("LS_REST_MU", 0), P.rest_mu_T = env_d("LS_REST_MU_T", 0);
   char etatag[32] = ""; /* the thesis's eta = 0.1 keeps the cache names of earlier runs */
   if (P.eta != 0.1) snprintf(etatag, sizeof etatag, "_eta%.3g", P.eta);
   snprintf(prep_path[loose], sizeof prep_path[loose], "%s/submerged_ls_prep_%s_%llu_kn%.3g_f%d%s.chk", vr_outdir(),
@@ -121,9 +127,11 @@ static void dense_rows(vr_report *r, const char *E, const sm_params *P, const sm
   snprintf(n, sizeof n,
            "excess / p0 after an immersion rest of %.3g T%s; kinetic energy %.3g J (rms speed %.3g mm/s), interior porosity "
            "%.4f, sigma'_zz over the bottom 0.2 H0 %.3f p0 (0.9 for a linear profile). The thesis releases a column at rest: "
-           "sigma' linear in depth, p0 at the base (Ch. 7.6.3.5, Fig. 7-38)",
+           "sigma' linear in depth, p0 at the base (Ch. 7.6.3.5, Fig. 7-38). Pass if |excess| <= 0.01 p0 in every cell "
+           "with grains (the bound of SS2's hydrostatic reference)",
            D->rest_T, mu, D->rel_ke, 1e3 * D->rel_vrms, D->rel_n, D->sig_base0);
-  vr_row(r, E, "LS2 dense: state at release", a, "0 (at rest)", "—", "—", D->wall_prep, VR_INFO, n);
+  vr_row(r, E, "LS2 dense: state at release", a, "0 (at rest)", "—", "—", D->wall_prep,
+         D->ref0 <= 0.01 ? VR_PASS : VR_FAIL, n);
   if (D->rest_efold > 0) {
     snprintf(a, sizeof a, "%.1f T (settlement %.3g m over the %.3g T)", D->rest_efold, D->rest_settle, D->rest_T);
     snprintf(n, sizeof n,
@@ -249,10 +257,14 @@ int main(int argc, char **argv) {
           "immersion (n = %.3f measured in the interior; the thesis reports 0.34; with friction during the "
           "deposition it was 0.410), deposited from a 1.45 H0 loose prism under the buoyant weight "
           "ramped up over 12 tau (a free fall onto the base with these soft contacts overlaps beyond the guard). "
+          "The immersed dense column rests %.3g T in the water before the gate is removed: the dry column settles "
+          "%.2f m when immersed, and the excess pore pressure of that consolidation (+0.24 p0 in the base row after "
+          "0.3 T) drains through the top and the gate plane with an e-folding time of %.1f T, so that the column "
+          "is released at rest, as the thesis's (Ch. 7.6.3.5). "
           "Floor grains are the largest 15%% of the size range (so that no grain wedges into the floor). Seed %llu.",
           P1.eta, L.S, L.eps_char, D.eps_char, L.re_micro, L.W, (long long)L.ngrains, (long long)D.ngrains, L.h,
           (long long)L.ncells[0], (long long)L.ncells[1], (long long)L.ncells[2], L.n0, L.sig_base0, D.n0,
-          (unsigned long long)seed);
+          D.rest_T, D.rest_settle, D.rest_efold, (unsigned long long)seed);
   char a[64], b[64], e[64];
   snprintf(a, sizeof a, "%+.3f", L.base_max);
   snprintf(b, sizeof b, "%.2fx", L.base_max / 0.35);
