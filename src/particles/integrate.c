@@ -200,16 +200,19 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
   const double *restrict im = ps->inv_mass, *restrict ii = ps->inv_inertia, *restrict xb = ps->xbuild;
   const double *restrict mass = ps->mass;
   const double *restrict fext = ps->fext, *restrict dk = ps->dragk, *restrict du = ps->dragu;
-  const double *restrict wextc = ps->wext[c];
-  double *restrict wextn = ps->wext[n];
+  double *restrict wpd = ps->wpart + ps->wpsel;
   const double dt = ps->dt, h = 0.5 * dt;
   double md = wk->maxdisp2;
   int64_t bx = wk->bad_x;
-  for (int64_t s = b; s < e; s++) {
+  /* b is a multiple of GR_WBLOCK: block by block, the work summed over the block's slots */
+  for (int64_t b0 = b; b0 < e;) {
+   const int64_t e0 = (b0 / GR_WBLOCK + 1) * GR_WBLOCK < e ? (b0 / GR_WBLOCK + 1) * GR_WBLOCK : e;
+   double wsum = 0.0;
+   for (int64_t s = b0; s < e0; s++) {
     double vv[3] = {vc[3 * s], vc[3 * s + 1], vc[3 * s + 2]};
     double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, WORK, FLUID ? fext + 3 * s : NULL,
                             FLUID ? dk + 2 * s : NULL, FLUID ? du + 3 * s : NULL, FLUID == 2 && WORK ? mass[s] : 0.0);
-    if (FLUID && WORK) wextn[s] = wextc[s] + work;
+    if (FLUID && WORK) wsum += work;
     vn[3 * s] = vv[0];
     vn[3 * s + 1] = vv[1];
     vn[3 * s + 2] = vv[2];
@@ -225,6 +228,9 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
       }
     }
     drift_slot(xn, xc, vv, dt, xb, s, &md, &bx);
+   }
+   if (FLUID && WORK) wpd[3 * (b0 / GR_WBLOCK)] = wsum;
+   b0 = e0;
   }
   wk->maxdisp2 = md;
   wk->bad_x = bx;
@@ -289,18 +295,23 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
   const double gx = ps->g[0], gy = ps->g[1], gz = ps->g[2];
   const double h = 0.5 * ps->dt;
   const double *restrict dissc = ps->diss[c];
-  double *restrict dissn = ps->diss[n], *restrict wextn = ps->wext[n];
-  const double *restrict wextc = ps->wext[c];
+  double *restrict dissn = ps->diss[n];
+  double *restrict wpk = ps->wpart + 2, *restrict wpds = ps->wpart + (ps->wpsel ^ 1);
   const double *restrict fext = ps->fext, *restrict dk = ps->dragk, *restrict du = ps->dragu;
   /* DRIFT: the next step's drift (drift_range with F, T of this step) into
    * the spare buffer */
   const double *restrict xn = ps->x[n], *restrict xb = ps->xbuild;
-  double *restrict xs = ps->xs, *restrict vs = ps->vs, *restrict ws = ps->ws, *restrict wexts = ps->wexts;
+  double *restrict xs = ps->xs, *restrict vs = ps->vs, *restrict ws = ps->ws;
   double *restrict vp = ps->vp, *restrict wp = ps->wp;
   const double dt = ps->dt;
   double md = wk->nmaxdisp2;
   int64_t bx = wk->nbad_x;
-  for (int64_t s = b; s < e; s++) {
+  /* b is a multiple of GR_WBLOCK: block by block, the work summed over the block's slots (wsum:
+   * this step's closing half kicks and walls, wsum2: the next step's drift) */
+  for (int64_t b0 = b; b0 < e;) {
+   const int64_t e0 = (b0 / GR_WBLOCK + 1) * GR_WBLOCK < e ? (b0 / GR_WBLOCK + 1) * GR_WBLOCK : e;
+   double wsum = 0.0, wsum2 = 0.0;
+   for (int64_t s = b0; s < e0; s++) {
 #if defined(__GNUC__)
     /* the reactions of a particle a few ahead: a sparse sequential stream */
     if (s + 8 < e) {
@@ -371,9 +382,9 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     wn[3 * s + 2] = w2;
     dissn[s] = dissc[s] + o8[6];
     if (FLUID && wext)
-      wextn[s] += work + o8[7];
+      wsum += work + o8[7];
     else if (wext)
-      wextn[s] = wextc[s] + o8[7];
+      wsum += o8[7];
     /* non-finite state: the sum is NaN if any term is NaN or infinite */
     const double chk = vv[0] + vv[1] + vv[2] + w0 + w1 + w2;
     if (chk - chk != 0 && wk->bad_slot < 0) {
@@ -387,7 +398,7 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     double v2[3] = {vv[0], vv[1], vv[2]};
     double work2 = half_kick(v2, Fl, h, im[s], FLUID, wext && !SHARE, fe, dl, ul, FLUID == 2 ? m : 0.0);
     if (SHARE) work2 = drag_work(vv, v2, ul, Ak, Kk);
-    if (FLUID && wext) wexts[s] = wextn[s] + work2;
+    if (FLUID && wext) wsum2 += work2;
     vs[3 * s] = v2[0];
     vs[3 * s + 1] = v2[1];
     vs[3 * s + 2] = v2[2];
@@ -403,6 +414,10 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
       wp[3 * s + 2] = u2 + iis * tz;
     }
     drift_slot(xs, xn, v2, dt, xb, s, &md, &bx);
+   }
+   if (KICK && wext) wpk[3 * (b0 / GR_WBLOCK)] = wsum;
+   if (DRIFT && FLUID && wext) wpds[3 * (b0 / GR_WBLOCK)] = wsum2;
+   b0 = e0;
   }
   if (DRIFT) {
     wk->nmaxdisp2 = md;
@@ -509,7 +524,21 @@ static void swap_spare(granula_particles *ps, int b) {
   q = ps->x[b], ps->x[b] = ps->xs, ps->xs = q;
   q = ps->v[b], ps->v[b] = ps->vs, ps->vs = q;
   q = ps->w[b], ps->w[b] = ps->ws, ps->ws = q;
-  if (ps->fluid_mode && !ps->energy_off) q = ps->wext[b], ps->wext[b] = ps->wexts, ps->wexts = q;
+  ps->wpsel ^= 1; /* the next drift's work partials become the drift's */
+}
+
+/* Commit of the external work of a step whose passes tracked it (pass_arg wext): the block
+ * partials of the drift (fluid forces only) and of the kick, in block order. */
+static void wext_fold(granula_particles *ps, int fluid) {
+  const int64_t nb = (ps->nlocal + GR_WBLOCK - 1) / GR_WBLOCK;
+  const double *restrict p = ps->wpart;
+  const int d = ps->wpsel;
+  double acc = 0.0;
+  for (int64_t k = 0; k < nb; k++) {
+    if (fluid) acc += p[3 * k + d];
+    acc += p[3 * k + 2];
+  }
+  ps->wext_removed += acc;
 }
 
 /* The first offender (smallest slot) over all workers; -1 if none. */
@@ -568,19 +597,11 @@ static void setup_forces(granula_particles *ps, int forces) {
 static int unstable_message(granula_particles *ps, const char *fn, int bad);
 
 /* Whether the steps about to run change the external work (fluid forces or
- * a moving wall, and the energy tracking on).  If not, the step leaves wext
- * untouched: it makes both buffers equal once (wext_synced) and then skips
- * the array. */
-static int wext_changes(granula_particles *ps) {
+ * a moving wall, and the energy tracking on).  If not, the passes skip it. */
+static int wext_changes(const granula_particles *ps) {
   int moving = ps->fluid_mode != 0 && !ps->energy_off;
   for (int w = 0; w < ps->nwall && !moving && !ps->energy_off; w++)
     moving = ps->wall[w].active && (ps->wall[w].v[0] != 0 || ps->wall[w].v[1] != 0 || ps->wall[w].v[2] != 0);
-  if (moving) {
-    ps->wext_synced = 0;
-  } else if (!ps->wext_synced) {
-    memcpy(ps->wext[ps->cur ^ 1], ps->wext[ps->cur], (size_t)ps->nlocal * sizeof(double));
-    ps->wext_synced = 1;
-  }
   return moving;
 }
 
@@ -690,6 +711,8 @@ typedef struct {
  * the slots) to where the measured times, spread linearly over the slots
  * of each range, would be equal.  Only the speed depends on the split: every slot's arithmetic is
  * the same. */
+static int64_t wblock_round(int64_t s) { return (s + GR_WBLOCK / 2) / GR_WBLOCK * GR_WBLOCK; }
+
 static void rebalance(region *r, int64_t *tf, int q) {
   const int T = r->T;
   double total = 0;
@@ -717,10 +740,22 @@ static void rebalance(region *r, int64_t *tf, int q) {
     nb[k] = tf[k] + move;
   }
   for (int k = 1; k < T; k++) {
+    if (q == 1) nb[k] = wblock_round(nb[k]); /* the kick's ranges start at block boundaries */
     if (nb[k] < nb[k - 1]) nb[k] = nb[k - 1];
     if (nb[k] > nb[T]) nb[k] = nb[T];
   }
   for (int k = 1; k < T; k++) tf[k] = nb[k];
+}
+
+/* The kick's (and drift's) range boundaries at multiples of GR_WBLOCK (the nearest; the work's
+ * block partials are summed by one worker each); the last range ends at nlocal. */
+static void align_gather(granula_particles *ps, int T) {
+  const int64_t n = ps->gather_first[T];
+  for (int k = 1; k < T; k++) {
+    int64_t v = wblock_round(ps->gather_first[k]);
+    if (v < ps->gather_first[k - 1]) v = ps->gather_first[k - 1];
+    ps->gather_first[k] = v < n ? v : n;
+  }
 }
 
 static void region_barrier(region *r, int *local) { granula__barrier_wait(&r->bar, local); }
@@ -778,6 +813,7 @@ static void region_fn(void *arg, int64_t b, int64_t e, int worker) {
         ps->contacts_valid = 0;
       } else {
         const int cb = ps->cur, nb = cb ^ 1;
+        if (r->a.wext) wext_fold(ps, r->a.fluid);
         wall_forces(ps, nb);
         ps->cur = nb;
         ps->rbuf = nb;
@@ -816,6 +852,7 @@ static int integrate_threads(granula_particles *ps, int64_t nsteps, const char *
     if (st) return st;
     int T = nthreads_capped(ctx);
     if (ps->ntasks != T) granula__partition(ps);
+    align_gather(ps, T);
     region r;
     memset(&r, 0, sizeof r);
     r.ps = ps;
@@ -931,6 +968,7 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
       ps->contacts_valid = 0; /* the reactions are those of the rejected step */
       return unstable_message(ps, fn, bad);
     }
+    if (a.wext) wext_fold(ps, a.fluid);
     wall_forces(ps, n);
     ps->cur = n;
     ps->rbuf = n;

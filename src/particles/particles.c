@@ -47,7 +47,7 @@ static int slot_arrays(granula_particles *ps, gr_arr *a) {
   A(ps->xs, 4 * sizeof(double));
   A(ps->vs, 3 * sizeof(double));
   A(ps->ws, 3 * sizeof(double));
-  A(ps->wexts, sizeof(double));
+  A(ps->wpart, sizeof(double)); /* 3 per GR_WBLOCK slots used: cap_all >= 65 holds them */
   A(ps->mass, sizeof(double));
   A(ps->inv_mass, sizeof(double));
   A(ps->inv_inertia, sizeof(double));
@@ -78,7 +78,7 @@ static int slot_arrays(granula_particles *ps, gr_arr *a) {
 /* The spare state buffer (contents dead outside granula__integrate). */
 static int gr_spare(const granula_particles *ps, const void *p) {
   return p == (const void *)ps->xs || p == (const void *)ps->vs || p == (const void *)ps->ws ||
-         p == (const void *)ps->wexts;
+         p == (const void *)ps->wpart;
 }
 
 /* Make every per-slot array hold at least `need` slots.  Arrays are grown

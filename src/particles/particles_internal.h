@@ -26,6 +26,10 @@
 #define GR_PI 3.14159265358979323846
 #define GR_NKEYS 11 /* material keys 1..GR_NKEYS */
 #define GR_MAXWORKERS 64
+/* Slots per block of the external work's partial sums (wpart): every kick and drift range starts
+ * at a multiple of it (the pool's grain of 256, the region's aligned splits), so each block is
+ * summed by one worker in slot order: the same sums for any thread count. */
+#define GR_WBLOCK 64
 
 /* Material: indexed by key (slot 0 unused). */
 typedef struct {
@@ -140,8 +144,15 @@ struct granula_particles {
    * drifts the next step into it (the committed buffers stay intact until
    * the step validated); then it is swapped with the buffer the next step
    * writes.  Dead outside a run of steps (never permuted or compacted). */
-  double *xs, *vs, *ws, *wexts;
-  int wext_synced; /* wext[0] == wext[1]: steps without external work need not write it */
+  double *xs, *vs, *ws;
+  /* the external work of the steps in flight (energy tracking on and the work changing): partial
+   * sums over fixed blocks of GR_WBLOCK slots, 3 per block (cap_all doubles, spare like xs):
+   * wpart[3k + wpsel] the drift's half kicks of the step being computed, wpart[3k + (wpsel ^ 1)]
+   * the next step's drift (fused kick; wpsel flips at the commit), wpart[3k + 2] the closing half
+   * kicks and the moving walls' work.  The commit of a step adds them in block order to
+   * wext_removed; the per-slot wext arrays are not written by the steps. */
+  double *wpart;
+  int wpsel;
   /* static-ish per slot */
   double *mass;     /* cap_all */
   double *inv_mass; /* cap_all, 0 for fixed */
@@ -231,7 +242,9 @@ struct granula_particles {
   double time;
   int64_t step;
   double lost;
-  double diss_removed, wext_removed; /* accumulators of removed particles */
+  double diss_removed; /* accumulator of removed particles */
+  double wext_removed; /* external work outside the per-slot wext: that of removed particles and all
+                          of the steps' (the block partials of wpart, added at each commit) */
   int64_t rebuilds;
   double t_neigh, t_force, t_integ; /* seconds */
   gr_worker workers[GR_MAXWORKERS];
