@@ -107,49 +107,80 @@ static int GR_CTZ64(uint64_t m) {
  * (no cancellation between m dv and the contact and gravity impulse), times
  * v_mid; fixed particles: A = 0 and v = 0, so nothing.  The fused kick
  * computes A and K once for both of its half kicks. */
-GR_INLINE void drag_work_factors(const double *restrict F, const double *restrict fext, double om, double kf,
-                                 double m, double h, double *A, double K[3]) {
-  const double B = m * kf - h;
-  *A = m * om;
-  for (int d = 0; d < 3; d++) K[d] = B * F[d] + h * fext[d];
+/* The same work summed over a block of slots, lane by lane: per slot and half kick the terms
+ *   t_d = (A (u_d - v0_d) + K_d)(v0_d + v1_d),  d = x, y, z,
+ * added to three per-block accumulators, the block's work (1/2)((acc_x + acc_y) + acc_z) at its
+ * end: one vector operation per step of the formula instead of three, no reduction per slot.
+ * The fourth lane repeats the third and is not summed.  (GCC/Clang vector extensions; otherwise the same per-lane
+ * operations in a loop: the same values.) */
+#if defined(__GNUC__)
+typedef double gr_v4 __attribute__((vector_size(4 * sizeof(double))));
+GR_INLINE gr_v4 v4(double a, double b, double c) { return (gr_v4){a, b, c, c}; }
+GR_INLINE gr_v4 v4_zero(void) { return (gr_v4){0.0, 0.0, 0.0, 0.0}; }
+/* K = B F + h F_ext */
+GR_INLINE gr_v4 v4_kfac(double B, gr_v4 F, double h, gr_v4 fe) { return B * F + h * fe; }
+GR_INLINE double v4_block(gr_v4 acc) { return 0.5 * ((acc[0] + acc[1]) + acc[2]); }
+GR_INLINE double v4_get(gr_v4 v, int d) { return v[d]; }
+/* the drag half kick v1 = (v0 + om (u - v0)) + kf F lane by lane (the scalar expression of
+ * half_kick, the same rounding: no contraction in ISO C mode) and a = u - v0 */
+GR_INLINE gr_v4 v4_relax(gr_v4 v0, gr_v4 u, double om, double kf, gr_v4 F, gr_v4 *a) {
+  *a = u - v0;
+  return (v0 + om * *a) + kf * F;
 }
-
-GR_INLINE double drag_work(const double *v0, const double *v1, const double *restrict u, double A, const double *K) {
-  return 0.5 * ((A * (u[0] - v0[0]) + K[0]) * (v0[0] + v1[0]) + (A * (u[1] - v0[1]) + K[1]) * (v0[1] + v1[1]) +
-                (A * (u[2] - v0[2]) + K[2]) * (v0[2] + v1[2]));
+/* acc + (A a + K)(v0 + v1), a = u - v0 */
+GR_INLINE gr_v4 v4_work_a(gr_v4 acc, gr_v4 a, gr_v4 v0, gr_v4 v1, double A, gr_v4 K) {
+  return acc + (A * a + K) * (v0 + v1);
 }
+#else
+typedef struct {
+  double l[4];
+} gr_v4;
+GR_INLINE gr_v4 v4(double a, double b, double c) {
+  gr_v4 r = {{a, b, c, c}};
+  return r;
+}
+GR_INLINE gr_v4 v4_zero(void) { return v4(0.0, 0.0, 0.0); }
+GR_INLINE gr_v4 v4_kfac(double B, gr_v4 F, double h, gr_v4 fe) {
+  gr_v4 r;
+  for (int d = 0; d < 4; d++) r.l[d] = B * F.l[d] + h * fe.l[d];
+  return r;
+}
+GR_INLINE double v4_block(gr_v4 acc) { return 0.5 * ((acc.l[0] + acc.l[1]) + acc.l[2]); }
+GR_INLINE double v4_get(gr_v4 v, int d) { return v.l[d]; }
+GR_INLINE gr_v4 v4_relax(gr_v4 v0, gr_v4 u, double om, double kf, gr_v4 F, gr_v4 *a) {
+  gr_v4 r;
+  for (int d = 0; d < 4; d++) {
+    a->l[d] = u.l[d] - v0.l[d];
+    r.l[d] = (v0.l[d] + om * a->l[d]) + kf * F.l[d];
+  }
+  return r;
+}
+GR_INLINE gr_v4 v4_work_a(gr_v4 acc, gr_v4 a, gr_v4 v0, gr_v4 v1, double A, gr_v4 K) {
+  for (int d = 0; d < 4; d++) acc.l[d] = acc.l[d] + (A * a.l[d] + K.l[d]) * (v0.l[d] + v1.l[d]);
+  return acc;
+}
+#endif
 
 /* Half kick of velocity by dt/2 with force F (incl. gravity and F_ext),
- * FLUID = 2: plus the exact drag relaxation toward u with coefficient c:
- *   v <- v + om (u - v) + kf F,  om = 1 - e^-x,  kf = (dt/2) phi(x) / m,
- *   x = c dt / (2m),  phi(x) = (1 - e^-x)/x  (om, kf cached per slot).
- * WORK: returns the work of F_ext and drag in this half kick (FLUID = 1:
- * F_ext only); without it (energy tracking off) only the velocity, by the
- * same expressions: the trajectories do not depend on WORK. */
+ * FLUID = 0 or 1 (the drag relaxation, FLUID = 2, is v4_relax).  WORK
+ * (FLUID = 1): returns the work of F_ext in this half kick; without it
+ * (energy tracking off) only the velocity, by the same expressions: the
+ * trajectories do not depend on WORK. */
 GR_INLINE double half_kick(double *restrict vv, const double *restrict F, double h, double im, const int FLUID,
-                           const int WORK, const double *restrict fext, const double *restrict dk,
-                           const double *restrict u, double m) {
-  if (FLUID == 0 || (FLUID == 1 && !WORK)) {
+                           const int WORK, const double *restrict fext) {
+  if (FLUID == 0 || !WORK) {
     vv[0] += h * im * F[0];
     vv[1] += h * im * F[1];
     vv[2] += h * im * F[2];
     return 0.0;
   }
   const double v0[3] = {vv[0], vv[1], vv[2]};
-  if (FLUID == 1) {
-    double work = 0.0;
-    for (int d = 0; d < 3; d++) {
-      vv[d] = v0[d] + h * im * F[d];
-      work += h * fext[d] * (0.5 * (v0[d] + vv[d]));
-    }
-    return work;
+  double work = 0.0;
+  for (int d = 0; d < 3; d++) {
+    vv[d] = v0[d] + h * im * F[d];
+    work += h * fext[d] * (0.5 * (v0[d] + vv[d]));
   }
-  const double om = dk[0], kf = dk[1];
-  for (int d = 0; d < 3; d++) vv[d] = v0[d] + om * (u[d] - v0[d]) + kf * F[d];
-  if (!WORK) return 0.0;
-  double A, K[3];
-  drag_work_factors(F, fext, om, kf, m, h, &A, K);
-  return drag_work(v0, vv, u, A, K);
+  return work;
 }
 
 /* The drag factors om, kf of every slot for the current dt, and the scene's
@@ -208,11 +239,24 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
   for (int64_t b0 = b; b0 < e;) {
    const int64_t e0 = (b0 / GR_WBLOCK + 1) * GR_WBLOCK < e ? (b0 / GR_WBLOCK + 1) * GR_WBLOCK : e;
    double wsum = 0.0;
+   gr_v4 wacc = v4_zero();
    for (int64_t s = b0; s < e0; s++) {
     double vv[3] = {vc[3 * s], vc[3 * s + 1], vc[3 * s + 2]};
-    double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, WORK, FLUID ? fext + 3 * s : NULL,
-                            FLUID ? dk + 2 * s : NULL, FLUID ? du + 3 * s : NULL, FLUID == 2 && WORK ? mass[s] : 0.0);
-    if (FLUID && WORK) wsum += work;
+    if (FLUID == 2) {
+      /* as the fused kick computes it */
+      const gr_v4 v0 = v4(vv[0], vv[1], vv[2]), Fv = v4(fc[3 * s], fc[3 * s + 1], fc[3 * s + 2]);
+      gr_v4 a;
+      const gr_v4 v1 = v4_relax(v0, v4(du[3 * s], du[3 * s + 1], du[3 * s + 2]), dk[2 * s], dk[2 * s + 1], Fv, &a);
+      vv[0] = v4_get(v1, 0), vv[1] = v4_get(v1, 1), vv[2] = v4_get(v1, 2);
+      if (WORK) {
+        const double m = mass[s];
+        const gr_v4 K = v4_kfac(m * dk[2 * s + 1] - h, Fv, h, v4(fext[3 * s], fext[3 * s + 1], fext[3 * s + 2]));
+        wacc = v4_work_a(wacc, a, v0, v1, m * dk[2 * s], K);
+      }
+    } else {
+      const double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, WORK, FLUID ? fext + 3 * s : NULL);
+      if (FLUID && WORK) wsum += work;
+    }
     vn[3 * s] = vv[0];
     vn[3 * s + 1] = vv[1];
     vn[3 * s + 2] = vv[2];
@@ -229,7 +273,7 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
     }
     drift_slot(xn, xc, vv, dt, xb, s, &md, &bx);
    }
-   if (FLUID && WORK) wpd[3 * (b0 / GR_WBLOCK)] = wsum;
+   if (FLUID && WORK) wpd[3 * (b0 / GR_WBLOCK)] = FLUID == 2 ? v4_block(wacc) : wsum;
    b0 = e0;
   }
   wk->maxdisp2 = md;
@@ -306,11 +350,13 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
   const double dt = ps->dt;
   double md = wk->nmaxdisp2;
   int64_t bx = wk->nbad_x;
+  const int SHARE = KICK && FLUID == 2 && wext;
   /* b is a multiple of GR_WBLOCK: block by block, the work summed over the block's slots (wsum:
    * this step's closing half kicks and walls, wsum2: the next step's drift) */
   for (int64_t b0 = b; b0 < e;) {
    const int64_t e0 = (b0 / GR_WBLOCK + 1) * GR_WBLOCK < e ? (b0 / GR_WBLOCK + 1) * GR_WBLOCK : e;
    double wsum = 0.0, wsum2 = 0.0;
+   gr_v4 wacc = v4_zero(), wacc2 = v4_zero(); /* SHARE: the drag work per lane */
    for (int64_t s = b0; s < e0; s++) {
 #if defined(__GNUC__)
     /* the reactions of a particle a few ahead: a sparse sequential stream */
@@ -364,14 +410,28 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     T[3 * s + 2] = tz;
     if (!KICK) continue;
     double vv[3] = {vn[3 * s], vn[3 * s + 1], vn[3 * s + 2]};
-    /* SHARE: the drag work of both half kicks from factors computed once
-     * (the same expressions as in half_kick: the same values) */
-    const int SHARE = FLUID == 2 && wext;
-    double Ak = 0.0, Kk[3] = {0.0, 0.0, 0.0};
-    if (SHARE) drag_work_factors(Fl, fe, dl[0], dl[1], m, h, &Ak, Kk);
-    const double v0s[3] = {vv[0], vv[1], vv[2]};
-    double work = half_kick(vv, Fl, h, im[s], FLUID, wext && !SHARE, fe, dl, ul, m);
-    if (SHARE) work = drag_work(v0s, vv, ul, Ak, Kk);
+    /* SHARE: the drag work of both half kicks from factors computed once,
+     * per lane (the same expressions as in drift_range: the same values) */
+    double Ak = 0.0;
+    gr_v4 Kk = v4_zero();
+    if (SHARE) {
+      Ak = m * dl[0];
+      Kk = v4_kfac(m * dl[1] - h, v4(fx, fy, fz), h, v4(fe[0], fe[1], fe[2]));
+    }
+    double work = 0.0;
+    gr_v4 v1k = v4_zero(), uv = v4_zero(), Fv = v4_zero();
+    if (FLUID == 2) {
+      /* the drag half kick lane by lane (the same values as half_kick) */
+      uv = v4(ul[0], ul[1], ul[2]);
+      Fv = v4(fx, fy, fz);
+      const gr_v4 v0k = v4(vv[0], vv[1], vv[2]);
+      gr_v4 a0;
+      v1k = v4_relax(v0k, uv, dl[0], dl[1], Fv, &a0);
+      vv[0] = v4_get(v1k, 0), vv[1] = v4_get(v1k, 1), vv[2] = v4_get(v1k, 2);
+      if (SHARE) wacc = v4_work_a(wacc, a0, v0k, v1k, Ak, Kk);
+    } else {
+      work = half_kick(vv, Fl, h, im[s], FLUID, wext, fe);
+    }
     vn[3 * s] = vv[0];
     vn[3 * s + 1] = vv[1];
     vn[3 * s + 2] = vv[2];
@@ -396,9 +456,15 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     if (!DRIFT) continue;
     /* the next drift, as drift_range computes it from the committed state */
     double v2[3] = {vv[0], vv[1], vv[2]};
-    double work2 = half_kick(v2, Fl, h, im[s], FLUID, wext && !SHARE, fe, dl, ul, FLUID == 2 ? m : 0.0);
-    if (SHARE) work2 = drag_work(vv, v2, ul, Ak, Kk);
-    if (FLUID && wext) wsum2 += work2;
+    if (FLUID == 2) {
+      gr_v4 a1;
+      const gr_v4 v2k = v4_relax(v1k, uv, dl[0], dl[1], Fv, &a1);
+      v2[0] = v4_get(v2k, 0), v2[1] = v4_get(v2k, 1), v2[2] = v4_get(v2k, 2);
+      if (SHARE) wacc2 = v4_work_a(wacc2, a1, v1k, v2k, Ak, Kk);
+    } else {
+      const double work2 = half_kick(v2, Fl, h, im[s], FLUID, wext, fe);
+      if (FLUID && wext) wsum2 += work2;
+    }
     vs[3 * s] = v2[0];
     vs[3 * s + 1] = v2[1];
     vs[3 * s + 2] = v2[2];
@@ -415,8 +481,8 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     }
     drift_slot(xs, xn, v2, dt, xb, s, &md, &bx);
    }
-   if (KICK && wext) wpk[3 * (b0 / GR_WBLOCK)] = wsum;
-   if (DRIFT && FLUID && wext) wpds[3 * (b0 / GR_WBLOCK)] = wsum2;
+   if (KICK && wext) wpk[3 * (b0 / GR_WBLOCK)] = SHARE ? wsum + v4_block(wacc) : wsum;
+   if (DRIFT && FLUID && wext) wpds[3 * (b0 / GR_WBLOCK)] = SHARE ? v4_block(wacc2) : wsum2;
    b0 = e0;
   }
   if (DRIFT) {
