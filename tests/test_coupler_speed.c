@@ -176,6 +176,56 @@ END_TEST
 START_TEST(drag_energy_off_same_trajectory_threads) { on_off_run(2, 2112, 0, 1); }
 END_TEST
 
+static int same_bits(double a, double b) { return memcmp(&a, &b, sizeof a) == 0; }
+
+/* The work is summed over fixed blocks of slots and the blocks in order: the same value, to the
+ * bit, on the one-thread loop and on the two-thread region (whose kick ranges move at run time),
+ * with drag, F_ext and a sliding floor; and a step that fails leaves no trace in it. */
+START_TEST(drag_work_same_for_threads) {
+  const int n = 2112;
+  granula_ctx *c1 = gr_ctx(), *c2 = gr_ctx();
+  GR_OK(c1, granula_ctx_set_threads(c1, 1));
+  GR_OK(c2, granula_ctx_set_threads(c2, 2));
+  granula_particles *a = column(c1, n, 0), *b = column(c2, n, 0);
+  const int calls[5] = {1, 37, 400, 2, 600};
+  for (int k = 0; k < 5; k++) {
+    set_fluid(c1, a, n, 1, 300 + (unsigned long long)k);
+    set_fluid(c2, b, n, 1, 300 + (unsigned long long)k);
+    GR_OK(c1, granula_particles_step(a, calls[k]));
+    GR_OK(c2, granula_particles_step(b, calls[k]));
+    same_state(c1, a, b, n, "1 vs 2 threads");
+    const double wa = meas(a, GRANULA_M_EXTERNAL_WORK), wb = meas(b, GRANULA_M_EXTERNAL_WORK);
+    ck_assert_msg(same_bits(wa, wb), "external work %.17g (1 thread) vs %.17g (2 threads)", wa, wb);
+    ck_assert(wa != 0.0);
+    ck_assert(same_bits(meas(a, GRANULA_M_DISSIPATED), meas(b, GRANULA_M_DISSIPATED)));
+  }
+  /* a step that fails (one particle pushed off by an absurd external force: it leaves the
+   * neighbour skin in one step) changes nothing; after the force is repaired b goes on (its
+   * list was rebuilt at the failed attempt, a's was not: the force sums run in another order,
+   * so from here a and b differ from the last bits on, amplified by the collisions: 2.3e-8 of
+   * the work after 100 steps, on main as on this engine; 1e-6 allows for that.  Work of the
+   * failed attempt left in the sum would be of order 1e250 * v: the bitwise check right after
+   * it) */
+  const double w0 = meas(b, GRANULA_M_EXTERNAL_WORK), s0 = meas(b, GRANULA_M_STEP);
+  double f[3];
+  GR_OK(c2, granula_particles_get(b, GRANULA_P_EXTERNAL_FORCE, 5, 1, f));
+  const double fbig[3] = {0.0, 0.0, 1e250};
+  GR_OK(c2, granula_particles_set(b, GRANULA_P_EXTERNAL_FORCE, 5, 1, fbig));
+  ck_assert_int_eq(granula_particles_step(b, 3), GRANULA_E_UNSTABLE);
+  ck_assert(same_bits(meas(b, GRANULA_M_EXTERNAL_WORK), w0));
+  ck_assert(meas(b, GRANULA_M_STEP) == s0);
+  GR_OK(c2, granula_particles_set(b, GRANULA_P_EXTERNAL_FORCE, 5, 1, f));
+  GR_OK(c1, granula_particles_step(a, 100));
+  GR_OK(c2, granula_particles_step(b, 100));
+  const double wa = meas(a, GRANULA_M_EXTERNAL_WORK), wb = meas(b, GRANULA_M_EXTERNAL_WORK);
+  ck_assert_msg(fabs(wa - wb) < 1e-6 * fabs(wa), "after the failed step: work %.17g vs %.17g", wa, wb);
+  granula_particles_destroy(a);
+  granula_particles_destroy(b);
+  granula_ctx_destroy(c1);
+  granula_ctx_destroy(c2);
+}
+END_TEST
+
 /* ------------------------------------------------------------ coupled */
 
 typedef struct {
@@ -273,6 +323,7 @@ Suite *granula_suite_coupler_speed(void) {
   tcase_add_test(t, drag_energy_off_same_trajectory_damped);
   tcase_add_test(t, external_force_energy_off_same_trajectory);
   tcase_add_test(t, drag_energy_off_same_trajectory_threads);
+  tcase_add_test(t, drag_work_same_for_threads);
   tcase_add_test(t, coupled_energy_off_same_trajectory);
   suite_add_tcase(s, t);
   return s;
