@@ -287,6 +287,13 @@ int main(int argc, char **argv) {
                100 * sp[1] / sum, 100 * sp[2] / sum, iters[en][k][0], iters[en][k][1]);
       }
     }
+    /* the overhead's reference: the DEM alone costs (nearly) the same with the bookkeeping on and
+     * off in this dilute scene (few contacts: the dissipation terms are rare) */
+    const double on = best[0][0], off = best[1][0], c_on = best[0][7], c_off = best[1][7];
+    printf(" summary, interval 100 concurrent (overlap): DEM alone on %.1f / off %.1f ns (%+.1f%%); coupled on %.1f "
+           "(%+.1f%% vs DEM alone on, %+.1f%% vs off), off %.1f (%+.1f%% vs DEM alone off)\n",
+           on, off, 100 * (on / off - 1), c_on, 100 * (c_on / on - 1), 100 * (c_on / off - 1), c_off,
+           100 * (c_off / off - 1));
   }
 
   /* 3. speed against error */

@@ -162,12 +162,22 @@ GR_INLINE gr_v4 v4_work_a(gr_v4 acc, gr_v4 a, gr_v4 v0, gr_v4 v1, double A, gr_v
 #endif
 
 /* Half kick of velocity by dt/2 with force F (incl. gravity and F_ext),
- * FLUID = 0 or 1 (the drag relaxation, FLUID = 2, is v4_relax).  WORK
- * (FLUID = 1): returns the work of F_ext in this half kick; without it
- * (energy tracking off) only the velocity, by the same expressions: the
- * trajectories do not depend on WORK. */
+ * FLUID = 2: plus the exact drag relaxation toward u with coefficient c:
+ *   v <- v + om (u - v) + kf F,  om = 1 - e^-x,  kf = (dt/2) phi(x) / m,
+ *   x = c dt / (2m),  phi(x) = (1 - e^-x)/x  (om, kf cached per slot),
+ * here only without the work (energy tracking off; with it, v4_relax does
+ * the same lane by lane).  FLUID = 1 and WORK: returns the work of F_ext in
+ * this half kick; without it only the velocity, by the same expressions:
+ * the trajectories do not depend on WORK. */
 GR_INLINE double half_kick(double *restrict vv, const double *restrict F, double h, double im, const int FLUID,
-                           const int WORK, const double *restrict fext) {
+                           const int WORK, const double *restrict fext, const double *restrict dk,
+                           const double *restrict u) {
+  if (FLUID == 2) {
+    const double v0[3] = {vv[0], vv[1], vv[2]};
+    const double om = dk[0], kf = dk[1];
+    for (int d = 0; d < 3; d++) vv[d] = v0[d] + om * (u[d] - v0[d]) + kf * F[d];
+    return 0.0;
+  }
   if (FLUID == 0 || !WORK) {
     vv[0] += h * im * F[0];
     vv[1] += h * im * F[1];
@@ -242,19 +252,18 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
    gr_v4 wacc = v4_zero();
    for (int64_t s = b0; s < e0; s++) {
     double vv[3] = {vc[3 * s], vc[3 * s + 1], vc[3 * s + 2]};
-    if (FLUID == 2) {
+    if (FLUID == 2 && WORK) {
       /* as the fused kick computes it */
       const gr_v4 v0 = v4(vv[0], vv[1], vv[2]), Fv = v4(fc[3 * s], fc[3 * s + 1], fc[3 * s + 2]);
       gr_v4 a;
       const gr_v4 v1 = v4_relax(v0, v4(du[3 * s], du[3 * s + 1], du[3 * s + 2]), dk[2 * s], dk[2 * s + 1], Fv, &a);
       vv[0] = v4_get(v1, 0), vv[1] = v4_get(v1, 1), vv[2] = v4_get(v1, 2);
-      if (WORK) {
-        const double m = mass[s];
-        const gr_v4 K = v4_kfac(m * dk[2 * s + 1] - h, Fv, h, v4(fext[3 * s], fext[3 * s + 1], fext[3 * s + 2]));
-        wacc = v4_work_a(wacc, a, v0, v1, m * dk[2 * s], K);
-      }
+      const double m = mass[s];
+      const gr_v4 K = v4_kfac(m * dk[2 * s + 1] - h, Fv, h, v4(fext[3 * s], fext[3 * s + 1], fext[3 * s + 2]));
+      wacc = v4_work_a(wacc, a, v0, v1, m * dk[2 * s], K);
     } else {
-      const double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, WORK, FLUID ? fext + 3 * s : NULL);
+      const double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, WORK, FLUID ? fext + 3 * s : NULL,
+                                    FLUID == 2 ? dk + 2 * s : NULL, FLUID == 2 ? du + 3 * s : NULL);
       if (FLUID && WORK) wsum += work;
     }
     vn[3 * s] = vv[0];
@@ -420,7 +429,7 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     }
     double work = 0.0;
     gr_v4 v1k = v4_zero(), uv = v4_zero(), Fv = v4_zero();
-    if (FLUID == 2) {
+    if (SHARE) {
       /* the drag half kick lane by lane (the same values as half_kick) */
       uv = v4(ul[0], ul[1], ul[2]);
       Fv = v4(fx, fy, fz);
@@ -428,9 +437,9 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
       gr_v4 a0;
       v1k = v4_relax(v0k, uv, dl[0], dl[1], Fv, &a0);
       vv[0] = v4_get(v1k, 0), vv[1] = v4_get(v1k, 1), vv[2] = v4_get(v1k, 2);
-      if (SHARE) wacc = v4_work_a(wacc, a0, v0k, v1k, Ak, Kk);
+      wacc = v4_work_a(wacc, a0, v0k, v1k, Ak, Kk);
     } else {
-      work = half_kick(vv, Fl, h, im[s], FLUID, wext, fe);
+      work = half_kick(vv, Fl, h, im[s], FLUID, wext, fe, dl, ul);
     }
     vn[3 * s] = vv[0];
     vn[3 * s + 1] = vv[1];
@@ -456,13 +465,13 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     if (!DRIFT) continue;
     /* the next drift, as drift_range computes it from the committed state */
     double v2[3] = {vv[0], vv[1], vv[2]};
-    if (FLUID == 2) {
+    if (SHARE) {
       gr_v4 a1;
       const gr_v4 v2k = v4_relax(v1k, uv, dl[0], dl[1], Fv, &a1);
       v2[0] = v4_get(v2k, 0), v2[1] = v4_get(v2k, 1), v2[2] = v4_get(v2k, 2);
-      if (SHARE) wacc2 = v4_work_a(wacc2, a1, v1k, v2k, Ak, Kk);
+      wacc2 = v4_work_a(wacc2, a1, v1k, v2k, Ak, Kk);
     } else {
-      const double work2 = half_kick(v2, Fl, h, im[s], FLUID, wext, fe);
+      const double work2 = half_kick(v2, Fl, h, im[s], FLUID, wext, fe, dl, ul);
       if (FLUID && wext) wsum2 += work2;
     }
     vs[3 * s] = v2[0];
