@@ -85,7 +85,8 @@ typedef struct {
   int fluid;
   int mode; /* gather: 0 = forces only into buffer cur, 1 = kick into cur^1, 2 = kick and drift the next
                step into the spare buffer */
-  int wext; /* the external work is tracked and changes (fluid forces or moving walls, energy tracking on) */
+  int wext; /* the external work is tracked and changes (energy tracking on): 0 no, 1 fluid forces,
+              2 moving walls (and fluid forces if any) */
   int ghosts; /* drift, gather mode 2: the pass also forwards the periodic images of its slots */
 } pass_arg;
 
@@ -245,9 +246,10 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
   const double dt = ps->dt, h = 0.5 * dt;
   double md = wk->maxdisp2;
   int64_t bx = wk->bad_x;
-  /* b is a multiple of GR_WBLOCK: block by block, the work summed over the block's slots */
+  /* b is a multiple of GR_WBLOCK: block by block, the work summed over the block's slots (one
+   * block of [b, e) if the work is not tracked) */
   for (int64_t b0 = b; b0 < e;) {
-   const int64_t e0 = (b0 / GR_WBLOCK + 1) * GR_WBLOCK < e ? (b0 / GR_WBLOCK + 1) * GR_WBLOCK : e;
+   const int64_t e0 = FLUID && WORK && (b0 / GR_WBLOCK + 1) * GR_WBLOCK < e ? (b0 / GR_WBLOCK + 1) * GR_WBLOCK : e;
    double wsum = 0.0;
    gr_v4 wacc = v4_zero();
    for (int64_t s = b0; s < e0; s++) {
@@ -361,9 +363,10 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
   int64_t bx = wk->nbad_x;
   const int SHARE = KICK && FLUID == 2 && wext;
   /* b is a multiple of GR_WBLOCK: block by block, the work summed over the block's slots (wsum:
-   * this step's closing half kicks and walls, wsum2: the next step's drift) */
+   * this step's closing half kicks and walls, wsum2: the next step's drift; one block of [b, e)
+   * if the work is not tracked) */
   for (int64_t b0 = b; b0 < e;) {
-   const int64_t e0 = (b0 / GR_WBLOCK + 1) * GR_WBLOCK < e ? (b0 / GR_WBLOCK + 1) * GR_WBLOCK : e;
+   const int64_t e0 = KICK && wext && (b0 / GR_WBLOCK + 1) * GR_WBLOCK < e ? (b0 / GR_WBLOCK + 1) * GR_WBLOCK : e;
    double wsum = 0.0, wsum2 = 0.0;
    gr_v4 wacc = v4_zero(), wacc2 = v4_zero(); /* SHARE: the drag work per lane */
    for (int64_t s = b0; s < e0; s++) {
@@ -450,10 +453,8 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     wn[3 * s + 1] = w1;
     wn[3 * s + 2] = w2;
     dissn[s] = dissc[s] + o8[6];
-    if (FLUID && wext)
-      wsum += work + o8[7];
-    else if (wext)
-      wsum += o8[7];
+    if (FLUID == 1 && wext) wsum += work;
+    if (wext == 2) wsum += o8[7]; /* moving walls */
     /* non-finite state: the sum is NaN if any term is NaN or infinite */
     const double chk = vv[0] + vv[1] + vv[2] + w0 + w1 + w2;
     if (chk - chk != 0 && wk->bad_slot < 0) {
@@ -512,13 +513,15 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
 #define GR_GATHER_FLUID(KICK, DRIFT, PRED)                                                                          \
   do {                                                                                                               \
     if (a->fluid == 2) {                                                                                             \
-      if (a->wext)                                                                                                   \
+      if (a->wext == 2)                                                                                              \
+        gather_range(ps, b, e, wk, 2, KICK, 2, DRIFT, PRED);                                                         \
+      else if (a->wext)                                                                                              \
         gather_range(ps, b, e, wk, 2, KICK, 1, DRIFT, PRED);                                                         \
       else                                                                                                           \
         gather_range(ps, b, e, wk, 2, KICK, 0, DRIFT, PRED);                                                         \
     } else {                                                                                                         \
       if (a->wext)                                                                                                   \
-        gather_range(ps, b, e, wk, 1, KICK, 1, DRIFT, PRED);                                                         \
+        gather_range(ps, b, e, wk, 1, KICK, a->wext, DRIFT, PRED);                                                   \
       else                                                                                                           \
         gather_range(ps, b, e, wk, 1, KICK, 0, DRIFT, PRED);                                                         \
     }                                                                                                                \
@@ -672,12 +675,13 @@ static void setup_forces(granula_particles *ps, int forces) {
 static int unstable_message(granula_particles *ps, const char *fn, int bad);
 
 /* Whether the steps about to run change the external work (fluid forces or
- * a moving wall, and the energy tracking on).  If not, the passes skip it. */
+ * a moving wall, and the energy tracking on; pass_arg wext).  If not, the
+ * passes skip it; without moving walls the kick skips the walls' work (zero). */
 static int wext_changes(const granula_particles *ps) {
-  int moving = ps->fluid_mode != 0 && !ps->energy_off;
-  for (int w = 0; w < ps->nwall && !moving && !ps->energy_off; w++)
-    moving = ps->wall[w].active && (ps->wall[w].v[0] != 0 || ps->wall[w].v[1] != 0 || ps->wall[w].v[2] != 0);
-  return moving;
+  if (ps->energy_off) return 0;
+  for (int w = 0; w < ps->nwall; w++)
+    if (ps->wall[w].active && (ps->wall[w].v[0] != 0 || ps->wall[w].v[1] != 0 || ps->wall[w].v[2] != 0)) return 2;
+  return ps->fluid_mode != 0;
 }
 
 static int nthreads_capped(granula_ctx *ctx) {
