@@ -107,13 +107,18 @@ static int GR_CTZ64(uint64_t m) {
  *   J = A (u - v0) + K,  A = m om,  K = (m kf - dt/2) F + (dt/2) F_ext
  * (no cancellation between m dv and the contact and gravity impulse), times
  * v_mid; fixed particles: A = 0 and v = 0, so nothing.  The fused kick
- * computes A and K once for both of its half kicks. */
-/* The same work summed over a block of slots, lane by lane: per slot and half kick the terms
+ * computes A and K once for both of its half kicks.
+ *
+ * The work is summed over a block of GR_WBLOCK slots lane by lane: per slot
+ * and half kick the terms
  *   t_d = (A (u_d - v0_d) + K_d)(v0_d + v1_d),  d = x, y, z,
- * added to three per-block accumulators, the block's work (1/2)((acc_x + acc_y) + acc_z) at its
- * end: one vector operation per step of the formula instead of three, no reduction per slot.
- * The fourth lane repeats the third and is not summed.  (GCC/Clang vector extensions; otherwise the same per-lane
- * operations in a loop: the same values.) */
+ * go to three per-block accumulators, the block's work is
+ * (1/2)((acc_x + acc_y) + acc_z) at its end: one vector operation per step
+ * of the formula instead of three, no reduction per slot, u - v0 shared
+ * with the velocity update (v4_relax: the drag half kick lane by lane, with
+ * the work tracked).  The fourth lane repeats the third and is not summed.
+ * (GCC/Clang vector extensions; otherwise the same per-lane operations in a
+ * loop: the same values.) */
 #if defined(__GNUC__)
 typedef double gr_v4 __attribute__((vector_size(4 * sizeof(double))));
 GR_INLINE gr_v4 v4(double a, double b, double c) { return (gr_v4){a, b, c, c}; }
