@@ -514,22 +514,57 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
   }
 }
 
-/* the kick variants with a fluid force: FLUID x work tracked (wext) as constants */
-#define GR_GATHER_FLUID(KICK, DRIFT, PRED)                                                                          \
-  do {                                                                                                               \
-    if (a->fluid == 2) {                                                                                             \
-      if (a->wext == 2)                                                                                              \
-        gather_range(ps, b, e, wk, 2, KICK, 2, DRIFT, PRED);                                                         \
-      else if (a->wext)                                                                                              \
-        gather_range(ps, b, e, wk, 2, KICK, 1, DRIFT, PRED);                                                         \
-      else                                                                                                           \
-        gather_range(ps, b, e, wk, 2, KICK, 0, DRIFT, PRED);                                                         \
-    } else {                                                                                                         \
-      if (a->wext)                                                                                                   \
-        gather_range(ps, b, e, wk, 1, KICK, a->wext, DRIFT, PRED);                                                   \
-      else                                                                                                           \
-        gather_range(ps, b, e, wk, 1, KICK, 0, DRIFT, PRED);                                                         \
-    }                                                                                                                \
+/* The kick variants, each in a function of its own (one inlined gather_range per function: the
+ * compiler allocates registers per variant, not over all of them at once).  WX: the work flag
+ * as a constant, or the argument wext (plain kicks: moving walls only). */
+#if defined(__GNUC__)
+#define GR_NOINLINE __attribute__((noinline))
+#else
+#define GR_NOINLINE
+#endif
+#define GR_GATHER_DEF(NAME, FL, KI, WX, DR, PR)                                                      \
+  static GR_NOINLINE void NAME(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, int wext) { \
+    (void)wext;                                                                                        \
+    gather_range(ps, b, e, wk, FL, KI, WX, DR, PR);                                                    \
+  }
+GR_GATHER_DEF(g_mode0_fluid, 1, 0, 1, 0, 0)
+GR_GATHER_DEF(g_mode0_plain, 0, 0, 1, 0, 0)
+GR_GATHER_DEF(g_2w2_00, 2, 1, 2, 0, 0)
+GR_GATHER_DEF(g_2w1_00, 2, 1, 1, 0, 0)
+GR_GATHER_DEF(g_2w0_00, 2, 1, 0, 0, 0)
+GR_GATHER_DEF(g_1w_00, 1, 1, wext, 0, 0)
+GR_GATHER_DEF(g_1w0_00, 1, 1, 0, 0, 0)
+GR_GATHER_DEF(g_0w_00, 0, 1, wext, 0, 0)
+GR_GATHER_DEF(g_2w2_11, 2, 1, 2, 1, 1)
+GR_GATHER_DEF(g_2w1_11, 2, 1, 1, 1, 1)
+GR_GATHER_DEF(g_2w0_11, 2, 1, 0, 1, 1)
+GR_GATHER_DEF(g_1w_11, 1, 1, wext, 1, 1)
+GR_GATHER_DEF(g_1w0_11, 1, 1, 0, 1, 1)
+GR_GATHER_DEF(g_0w_11, 0, 1, wext, 1, 1)
+GR_GATHER_DEF(g_2w2_10, 2, 1, 2, 1, 0)
+GR_GATHER_DEF(g_2w1_10, 2, 1, 1, 1, 0)
+GR_GATHER_DEF(g_2w0_10, 2, 1, 0, 1, 0)
+GR_GATHER_DEF(g_1w_10, 1, 1, wext, 1, 0)
+GR_GATHER_DEF(g_1w0_10, 1, 1, 0, 1, 0)
+GR_GATHER_DEF(g_0w_10, 0, 1, wext, 1, 0)
+
+/* the kick with a fluid force (fluid mode x work tracked), drift DP = 00 (none), 11 (with the
+ * predicted velocities), 10 */
+#define GR_GATHER_FLUID(DP)                                                                          \
+  do {                                                                                               \
+    if (a->fluid == 2) {                                                                             \
+      if (a->wext == 2)                                                                              \
+        g_2w2_##DP(ps, b, e, wk, a->wext);                                                           \
+      else if (a->wext)                                                                              \
+        g_2w1_##DP(ps, b, e, wk, a->wext);                                                           \
+      else                                                                                           \
+        g_2w0_##DP(ps, b, e, wk, 0);                                                                 \
+    } else {                                                                                         \
+      if (a->wext)                                                                                   \
+        g_1w_##DP(ps, b, e, wk, a->wext);                                                            \
+      else                                                                                           \
+        g_1w0_##DP(ps, b, e, wk, 0);                                                                 \
+    }                                                                                                \
   } while (0)
 
 static void gather_fn(void *arg, int64_t b, int64_t e, int worker) {
@@ -538,26 +573,26 @@ static void gather_fn(void *arg, int64_t b, int64_t e, int worker) {
   gr_worker *wk = &ps->workers[worker];
   if (a->mode == 0) {
     if (a->fluid)
-      gather_range(ps, b, e, wk, 1, 0, 1, 0, 0); /* F_ext enters F; the drag does not */
+      g_mode0_fluid(ps, b, e, wk, 1); /* F_ext enters F; the drag does not */
     else
-      gather_range(ps, b, e, wk, 0, 0, 1, 0, 0);
+      g_mode0_plain(ps, b, e, wk, 1);
   } else if (a->mode == 1) {
     if (a->fluid)
-      GR_GATHER_FLUID(1, 0, 0);
+      GR_GATHER_FLUID(00);
     else
-      gather_range(ps, b, e, wk, 0, 1, a->wext, 0, 0);
+      g_0w_00(ps, b, e, wk, a->wext);
   } else {
     const int pred = ps->use_damping;
     if (a->fluid) {
       if (pred)
-        GR_GATHER_FLUID(1, 1, 1);
+        GR_GATHER_FLUID(11);
       else
-        GR_GATHER_FLUID(1, 1, 0);
+        GR_GATHER_FLUID(10);
     } else {
       if (pred)
-        gather_range(ps, b, e, wk, 0, 1, a->wext, 1, 1);
+        g_0w_11(ps, b, e, wk, a->wext);
       else
-        gather_range(ps, b, e, wk, 0, 1, a->wext, 1, 0);
+        g_0w_10(ps, b, e, wk, a->wext);
     }
     if (a->ghosts) granula__ghost_forward_range(ps, ps->xs, ps->vs, ps->ws, b, e);
   }
