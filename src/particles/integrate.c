@@ -85,7 +85,8 @@ typedef struct {
   int fluid;
   int mode; /* gather: 0 = forces only into buffer cur, 1 = kick into cur^1, 2 = kick and drift the next
                step into the spare buffer */
-  int wext; /* the external work is tracked and changes (fluid forces or moving walls, energy tracking on) */
+  int wext; /* the external work is tracked and changes (energy tracking on): 0 no, 1 fluid forces,
+              2 moving walls (and fluid forces if any) */
   int ghosts; /* drift, gather mode 2: the pass also forwards the periodic images of its slots */
 } pass_arg;
 
@@ -106,50 +107,96 @@ static int GR_CTZ64(uint64_t m) {
  *   J = A (u - v0) + K,  A = m om,  K = (m kf - dt/2) F + (dt/2) F_ext
  * (no cancellation between m dv and the contact and gravity impulse), times
  * v_mid; fixed particles: A = 0 and v = 0, so nothing.  The fused kick
- * computes A and K once for both of its half kicks. */
-GR_INLINE void drag_work_factors(const double *restrict F, const double *restrict fext, double om, double kf,
-                                 double m, double h, double *A, double K[3]) {
-  const double B = m * kf - h;
-  *A = m * om;
-  for (int d = 0; d < 3; d++) K[d] = B * F[d] + h * fext[d];
+ * computes A and K once for both of its half kicks.
+ *
+ * The work is summed over a block of GR_WBLOCK slots lane by lane: per slot
+ * and half kick the terms
+ *   t_d = (A (u_d - v0_d) + K_d)(v0_d + v1_d),  d = x, y, z,
+ * go to three per-block accumulators, the block's work is
+ * (1/2)((acc_x + acc_y) + acc_z) at its end: one vector operation per step
+ * of the formula instead of three, no reduction per slot, u - v0 shared
+ * with the velocity update (v4_relax: the drag half kick lane by lane, with
+ * the work tracked).  The fourth lane repeats the third and is not summed.
+ * (GCC/Clang vector extensions; otherwise the same per-lane operations in a
+ * loop: the same values.) */
+#if defined(__GNUC__)
+typedef double gr_v4 __attribute__((vector_size(4 * sizeof(double))));
+GR_INLINE gr_v4 v4(double a, double b, double c) { return (gr_v4){a, b, c, c}; }
+GR_INLINE gr_v4 v4_zero(void) { return (gr_v4){0.0, 0.0, 0.0, 0.0}; }
+/* K = B F + h F_ext */
+GR_INLINE gr_v4 v4_kfac(double B, gr_v4 F, double h, gr_v4 fe) { return B * F + h * fe; }
+GR_INLINE double v4_block(gr_v4 acc) { return 0.5 * ((acc[0] + acc[1]) + acc[2]); }
+GR_INLINE double v4_get(gr_v4 v, int d) { return v[d]; }
+/* the drag half kick v1 = (v0 + om (u - v0)) + kf F lane by lane (the scalar expression of
+ * half_kick, the same rounding: no contraction in ISO C mode) and a = u - v0 */
+GR_INLINE gr_v4 v4_relax(gr_v4 v0, gr_v4 u, double om, double kf, gr_v4 F, gr_v4 *a) {
+  *a = u - v0;
+  return (v0 + om * *a) + kf * F;
 }
-
-GR_INLINE double drag_work(const double *v0, const double *v1, const double *restrict u, double A, const double *K) {
-  return 0.5 * ((A * (u[0] - v0[0]) + K[0]) * (v0[0] + v1[0]) + (A * (u[1] - v0[1]) + K[1]) * (v0[1] + v1[1]) +
-                (A * (u[2] - v0[2]) + K[2]) * (v0[2] + v1[2]));
+/* acc + (A a + K)(v0 + v1), a = u - v0 */
+GR_INLINE gr_v4 v4_work_a(gr_v4 acc, gr_v4 a, gr_v4 v0, gr_v4 v1, double A, gr_v4 K) {
+  return acc + (A * a + K) * (v0 + v1);
 }
+#else
+typedef struct {
+  double l[4];
+} gr_v4;
+GR_INLINE gr_v4 v4(double a, double b, double c) {
+  gr_v4 r = {{a, b, c, c}};
+  return r;
+}
+GR_INLINE gr_v4 v4_zero(void) { return v4(0.0, 0.0, 0.0); }
+GR_INLINE gr_v4 v4_kfac(double B, gr_v4 F, double h, gr_v4 fe) {
+  gr_v4 r;
+  for (int d = 0; d < 4; d++) r.l[d] = B * F.l[d] + h * fe.l[d];
+  return r;
+}
+GR_INLINE double v4_block(gr_v4 acc) { return 0.5 * ((acc.l[0] + acc.l[1]) + acc.l[2]); }
+GR_INLINE double v4_get(gr_v4 v, int d) { return v.l[d]; }
+GR_INLINE gr_v4 v4_relax(gr_v4 v0, gr_v4 u, double om, double kf, gr_v4 F, gr_v4 *a) {
+  gr_v4 r;
+  for (int d = 0; d < 4; d++) {
+    a->l[d] = u.l[d] - v0.l[d];
+    r.l[d] = (v0.l[d] + om * a->l[d]) + kf * F.l[d];
+  }
+  return r;
+}
+GR_INLINE gr_v4 v4_work_a(gr_v4 acc, gr_v4 a, gr_v4 v0, gr_v4 v1, double A, gr_v4 K) {
+  for (int d = 0; d < 4; d++) acc.l[d] = acc.l[d] + (A * a.l[d] + K.l[d]) * (v0.l[d] + v1.l[d]);
+  return acc;
+}
+#endif
 
 /* Half kick of velocity by dt/2 with force F (incl. gravity and F_ext),
  * FLUID = 2: plus the exact drag relaxation toward u with coefficient c:
  *   v <- v + om (u - v) + kf F,  om = 1 - e^-x,  kf = (dt/2) phi(x) / m,
- *   x = c dt / (2m),  phi(x) = (1 - e^-x)/x  (om, kf cached per slot).
- * WORK: returns the work of F_ext and drag in this half kick (FLUID = 1:
- * F_ext only); without it (energy tracking off) only the velocity, by the
- * same expressions: the trajectories do not depend on WORK. */
+ *   x = c dt / (2m),  phi(x) = (1 - e^-x)/x  (om, kf cached per slot),
+ * here only without the work (energy tracking off; with it, v4_relax does
+ * the same lane by lane).  FLUID = 1 and WORK: returns the work of F_ext in
+ * this half kick; without it only the velocity, by the same expressions:
+ * the trajectories do not depend on WORK. */
 GR_INLINE double half_kick(double *restrict vv, const double *restrict F, double h, double im, const int FLUID,
                            const int WORK, const double *restrict fext, const double *restrict dk,
-                           const double *restrict u, double m) {
-  if (FLUID == 0 || (FLUID == 1 && !WORK)) {
+                           const double *restrict u) {
+  if (FLUID == 2) {
+    const double v0[3] = {vv[0], vv[1], vv[2]};
+    const double om = dk[0], kf = dk[1];
+    for (int d = 0; d < 3; d++) vv[d] = v0[d] + om * (u[d] - v0[d]) + kf * F[d];
+    return 0.0;
+  }
+  if (FLUID == 0 || !WORK) {
     vv[0] += h * im * F[0];
     vv[1] += h * im * F[1];
     vv[2] += h * im * F[2];
     return 0.0;
   }
   const double v0[3] = {vv[0], vv[1], vv[2]};
-  if (FLUID == 1) {
-    double work = 0.0;
-    for (int d = 0; d < 3; d++) {
-      vv[d] = v0[d] + h * im * F[d];
-      work += h * fext[d] * (0.5 * (v0[d] + vv[d]));
-    }
-    return work;
+  double work = 0.0;
+  for (int d = 0; d < 3; d++) {
+    vv[d] = v0[d] + h * im * F[d];
+    work += h * fext[d] * (0.5 * (v0[d] + vv[d]));
   }
-  const double om = dk[0], kf = dk[1];
-  for (int d = 0; d < 3; d++) vv[d] = v0[d] + om * (u[d] - v0[d]) + kf * F[d];
-  if (!WORK) return 0.0;
-  double A, K[3];
-  drag_work_factors(F, fext, om, kf, m, h, &A, K);
-  return drag_work(v0, vv, u, A, K);
+  return work;
 }
 
 /* The drag factors om, kf of every slot for the current dt, and the scene's
@@ -200,16 +247,32 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
   const double *restrict im = ps->inv_mass, *restrict ii = ps->inv_inertia, *restrict xb = ps->xbuild;
   const double *restrict mass = ps->mass;
   const double *restrict fext = ps->fext, *restrict dk = ps->dragk, *restrict du = ps->dragu;
-  const double *restrict wextc = ps->wext[c];
-  double *restrict wextn = ps->wext[n];
+  double *restrict wpd = ps->wpart + ps->wpsel;
   const double dt = ps->dt, h = 0.5 * dt;
   double md = wk->maxdisp2;
   int64_t bx = wk->bad_x;
-  for (int64_t s = b; s < e; s++) {
+  /* b is a multiple of GR_WBLOCK: block by block, the work summed over the block's slots (one
+   * block of [b, e) if the work is not tracked) */
+  for (int64_t b0 = b; b0 < e;) {
+   const int64_t e0 = FLUID && WORK && (b0 / GR_WBLOCK + 1) * GR_WBLOCK < e ? (b0 / GR_WBLOCK + 1) * GR_WBLOCK : e;
+   double wsum = 0.0;
+   gr_v4 wacc = v4_zero();
+   for (int64_t s = b0; s < e0; s++) {
     double vv[3] = {vc[3 * s], vc[3 * s + 1], vc[3 * s + 2]};
-    double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, WORK, FLUID ? fext + 3 * s : NULL,
-                            FLUID ? dk + 2 * s : NULL, FLUID ? du + 3 * s : NULL, FLUID == 2 && WORK ? mass[s] : 0.0);
-    if (FLUID && WORK) wextn[s] = wextc[s] + work;
+    if (FLUID == 2 && WORK) {
+      /* as the fused kick computes it */
+      const gr_v4 v0 = v4(vv[0], vv[1], vv[2]), Fv = v4(fc[3 * s], fc[3 * s + 1], fc[3 * s + 2]);
+      gr_v4 a;
+      const gr_v4 v1 = v4_relax(v0, v4(du[3 * s], du[3 * s + 1], du[3 * s + 2]), dk[2 * s], dk[2 * s + 1], Fv, &a);
+      vv[0] = v4_get(v1, 0), vv[1] = v4_get(v1, 1), vv[2] = v4_get(v1, 2);
+      const double m = mass[s];
+      const gr_v4 K = v4_kfac(m * dk[2 * s + 1] - h, Fv, h, v4(fext[3 * s], fext[3 * s + 1], fext[3 * s + 2]));
+      wacc = v4_work_a(wacc, a, v0, v1, m * dk[2 * s], K);
+    } else {
+      const double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, WORK, FLUID ? fext + 3 * s : NULL,
+                                    FLUID == 2 ? dk + 2 * s : NULL, FLUID == 2 ? du + 3 * s : NULL);
+      if (FLUID && WORK) wsum += work;
+    }
     vn[3 * s] = vv[0];
     vn[3 * s + 1] = vv[1];
     vn[3 * s + 2] = vv[2];
@@ -225,6 +288,9 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
       }
     }
     drift_slot(xn, xc, vv, dt, xb, s, &md, &bx);
+   }
+   if (FLUID && WORK) wpd[3 * (b0 / GR_WBLOCK)] = FLUID == 2 ? v4_block(wacc) : wsum;
+   b0 = e0;
   }
   wk->maxdisp2 = md;
   wk->bad_x = bx;
@@ -289,18 +355,26 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
   const double gx = ps->g[0], gy = ps->g[1], gz = ps->g[2];
   const double h = 0.5 * ps->dt;
   const double *restrict dissc = ps->diss[c];
-  double *restrict dissn = ps->diss[n], *restrict wextn = ps->wext[n];
-  const double *restrict wextc = ps->wext[c];
+  double *restrict dissn = ps->diss[n];
+  double *restrict wpk = ps->wpart + 2, *restrict wpds = ps->wpart + (ps->wpsel ^ 1);
   const double *restrict fext = ps->fext, *restrict dk = ps->dragk, *restrict du = ps->dragu;
   /* DRIFT: the next step's drift (drift_range with F, T of this step) into
    * the spare buffer */
   const double *restrict xn = ps->x[n], *restrict xb = ps->xbuild;
-  double *restrict xs = ps->xs, *restrict vs = ps->vs, *restrict ws = ps->ws, *restrict wexts = ps->wexts;
+  double *restrict xs = ps->xs, *restrict vs = ps->vs, *restrict ws = ps->ws;
   double *restrict vp = ps->vp, *restrict wp = ps->wp;
   const double dt = ps->dt;
   double md = wk->nmaxdisp2;
   int64_t bx = wk->nbad_x;
-  for (int64_t s = b; s < e; s++) {
+  const int SHARE = KICK && FLUID == 2 && wext;
+  /* b is a multiple of GR_WBLOCK: block by block, the work summed over the block's slots (wsum:
+   * this step's closing half kicks and walls, wsum2: the next step's drift; one block of [b, e)
+   * if the work is not tracked) */
+  for (int64_t b0 = b; b0 < e;) {
+   const int64_t e0 = KICK && wext && (b0 / GR_WBLOCK + 1) * GR_WBLOCK < e ? (b0 / GR_WBLOCK + 1) * GR_WBLOCK : e;
+   double wsum = 0.0, wsum2 = 0.0;
+   gr_v4 wacc = v4_zero(), wacc2 = v4_zero(); /* SHARE: the drag work per lane */
+   for (int64_t s = b0; s < e0; s++) {
 #if defined(__GNUC__)
     /* the reactions of a particle a few ahead: a sparse sequential stream */
     if (s + 8 < e) {
@@ -353,14 +427,28 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     T[3 * s + 2] = tz;
     if (!KICK) continue;
     double vv[3] = {vn[3 * s], vn[3 * s + 1], vn[3 * s + 2]};
-    /* SHARE: the drag work of both half kicks from factors computed once
-     * (the same expressions as in half_kick: the same values) */
-    const int SHARE = FLUID == 2 && wext;
-    double Ak = 0.0, Kk[3] = {0.0, 0.0, 0.0};
-    if (SHARE) drag_work_factors(Fl, fe, dl[0], dl[1], m, h, &Ak, Kk);
-    const double v0s[3] = {vv[0], vv[1], vv[2]};
-    double work = half_kick(vv, Fl, h, im[s], FLUID, wext && !SHARE, fe, dl, ul, m);
-    if (SHARE) work = drag_work(v0s, vv, ul, Ak, Kk);
+    /* SHARE: the drag work of both half kicks from factors computed once,
+     * per lane (the same expressions as in drift_range: the same values) */
+    double Ak = 0.0;
+    gr_v4 Kk = v4_zero();
+    if (SHARE) {
+      Ak = m * dl[0];
+      Kk = v4_kfac(m * dl[1] - h, v4(fx, fy, fz), h, v4(fe[0], fe[1], fe[2]));
+    }
+    double work = 0.0;
+    gr_v4 v1k = v4_zero(), uv = v4_zero(), Fv = v4_zero();
+    if (SHARE) {
+      /* the drag half kick lane by lane (the same values as half_kick) */
+      uv = v4(ul[0], ul[1], ul[2]);
+      Fv = v4(fx, fy, fz);
+      const gr_v4 v0k = v4(vv[0], vv[1], vv[2]);
+      gr_v4 a0;
+      v1k = v4_relax(v0k, uv, dl[0], dl[1], Fv, &a0);
+      vv[0] = v4_get(v1k, 0), vv[1] = v4_get(v1k, 1), vv[2] = v4_get(v1k, 2);
+      wacc = v4_work_a(wacc, a0, v0k, v1k, Ak, Kk);
+    } else {
+      work = half_kick(vv, Fl, h, im[s], FLUID, wext, fe, dl, ul);
+    }
     vn[3 * s] = vv[0];
     vn[3 * s + 1] = vv[1];
     vn[3 * s + 2] = vv[2];
@@ -370,10 +458,8 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     wn[3 * s + 1] = w1;
     wn[3 * s + 2] = w2;
     dissn[s] = dissc[s] + o8[6];
-    if (FLUID && wext)
-      wextn[s] += work + o8[7];
-    else if (wext)
-      wextn[s] = wextc[s] + o8[7];
+    if (FLUID == 1 && wext) wsum += work;
+    if (wext == 2) wsum += o8[7]; /* moving walls */
     /* non-finite state: the sum is NaN if any term is NaN or infinite */
     const double chk = vv[0] + vv[1] + vv[2] + w0 + w1 + w2;
     if (chk - chk != 0 && wk->bad_slot < 0) {
@@ -385,9 +471,15 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     if (!DRIFT) continue;
     /* the next drift, as drift_range computes it from the committed state */
     double v2[3] = {vv[0], vv[1], vv[2]};
-    double work2 = half_kick(v2, Fl, h, im[s], FLUID, wext && !SHARE, fe, dl, ul, FLUID == 2 ? m : 0.0);
-    if (SHARE) work2 = drag_work(vv, v2, ul, Ak, Kk);
-    if (FLUID && wext) wexts[s] = wextn[s] + work2;
+    if (SHARE) {
+      gr_v4 a1;
+      const gr_v4 v2k = v4_relax(v1k, uv, dl[0], dl[1], Fv, &a1);
+      v2[0] = v4_get(v2k, 0), v2[1] = v4_get(v2k, 1), v2[2] = v4_get(v2k, 2);
+      wacc2 = v4_work_a(wacc2, a1, v1k, v2k, Ak, Kk);
+    } else {
+      const double work2 = half_kick(v2, Fl, h, im[s], FLUID, wext, fe, dl, ul);
+      if (FLUID && wext) wsum2 += work2;
+    }
     vs[3 * s] = v2[0];
     vs[3 * s + 1] = v2[1];
     vs[3 * s + 2] = v2[2];
@@ -403,6 +495,10 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
       wp[3 * s + 2] = u2 + iis * tz;
     }
     drift_slot(xs, xn, v2, dt, xb, s, &md, &bx);
+   }
+   if (KICK && wext) wpk[3 * (b0 / GR_WBLOCK)] = SHARE ? wsum + v4_block(wacc) : wsum;
+   if (DRIFT && FLUID && wext) wpds[3 * (b0 / GR_WBLOCK)] = SHARE ? v4_block(wacc2) : wsum2;
+   b0 = e0;
   }
   if (DRIFT) {
     wk->nmaxdisp2 = md;
@@ -418,20 +514,57 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
   }
 }
 
-/* the kick variants with a fluid force: FLUID x work tracked (wext) as constants */
-#define GR_GATHER_FLUID(KICK, DRIFT, PRED)                                                                          \
-  do {                                                                                                               \
-    if (a->fluid == 2) {                                                                                             \
-      if (a->wext)                                                                                                   \
-        gather_range(ps, b, e, wk, 2, KICK, 1, DRIFT, PRED);                                                         \
-      else                                                                                                           \
-        gather_range(ps, b, e, wk, 2, KICK, 0, DRIFT, PRED);                                                         \
-    } else {                                                                                                         \
-      if (a->wext)                                                                                                   \
-        gather_range(ps, b, e, wk, 1, KICK, 1, DRIFT, PRED);                                                         \
-      else                                                                                                           \
-        gather_range(ps, b, e, wk, 1, KICK, 0, DRIFT, PRED);                                                         \
-    }                                                                                                                \
+/* The kick variants, each in a function of its own (one inlined gather_range per function: the
+ * compiler allocates registers per variant, not over all of them at once).  WX: the work flag
+ * as a constant, or the argument wext (plain kicks: moving walls only). */
+#if defined(__GNUC__)
+#define GR_NOINLINE __attribute__((noinline))
+#else
+#define GR_NOINLINE
+#endif
+#define GR_GATHER_DEF(NAME, FL, KI, WX, DR, PR)                                                      \
+  static GR_NOINLINE void NAME(granula_particles *ps, int64_t b, int64_t e, gr_worker *wk, int wext) { \
+    (void)wext;                                                                                        \
+    gather_range(ps, b, e, wk, FL, KI, WX, DR, PR);                                                    \
+  }
+GR_GATHER_DEF(g_mode0_fluid, 1, 0, 1, 0, 0)
+GR_GATHER_DEF(g_mode0_plain, 0, 0, 1, 0, 0)
+GR_GATHER_DEF(g_2w2_00, 2, 1, 2, 0, 0)
+GR_GATHER_DEF(g_2w1_00, 2, 1, 1, 0, 0)
+GR_GATHER_DEF(g_2w0_00, 2, 1, 0, 0, 0)
+GR_GATHER_DEF(g_1w_00, 1, 1, wext, 0, 0)
+GR_GATHER_DEF(g_1w0_00, 1, 1, 0, 0, 0)
+GR_GATHER_DEF(g_0w_00, 0, 1, wext, 0, 0)
+GR_GATHER_DEF(g_2w2_11, 2, 1, 2, 1, 1)
+GR_GATHER_DEF(g_2w1_11, 2, 1, 1, 1, 1)
+GR_GATHER_DEF(g_2w0_11, 2, 1, 0, 1, 1)
+GR_GATHER_DEF(g_1w_11, 1, 1, wext, 1, 1)
+GR_GATHER_DEF(g_1w0_11, 1, 1, 0, 1, 1)
+GR_GATHER_DEF(g_0w_11, 0, 1, wext, 1, 1)
+GR_GATHER_DEF(g_2w2_10, 2, 1, 2, 1, 0)
+GR_GATHER_DEF(g_2w1_10, 2, 1, 1, 1, 0)
+GR_GATHER_DEF(g_2w0_10, 2, 1, 0, 1, 0)
+GR_GATHER_DEF(g_1w_10, 1, 1, wext, 1, 0)
+GR_GATHER_DEF(g_1w0_10, 1, 1, 0, 1, 0)
+GR_GATHER_DEF(g_0w_10, 0, 1, wext, 1, 0)
+
+/* the kick with a fluid force (fluid mode x work tracked), drift DP = 00 (none), 11 (with the
+ * predicted velocities), 10 */
+#define GR_GATHER_FLUID(DP)                                                                          \
+  do {                                                                                               \
+    if (a->fluid == 2) {                                                                             \
+      if (a->wext == 2)                                                                              \
+        g_2w2_##DP(ps, b, e, wk, a->wext);                                                           \
+      else if (a->wext)                                                                              \
+        g_2w1_##DP(ps, b, e, wk, a->wext);                                                           \
+      else                                                                                           \
+        g_2w0_##DP(ps, b, e, wk, 0);                                                                 \
+    } else {                                                                                         \
+      if (a->wext)                                                                                   \
+        g_1w_##DP(ps, b, e, wk, a->wext);                                                            \
+      else                                                                                           \
+        g_1w0_##DP(ps, b, e, wk, 0);                                                                 \
+    }                                                                                                \
   } while (0)
 
 static void gather_fn(void *arg, int64_t b, int64_t e, int worker) {
@@ -440,26 +573,26 @@ static void gather_fn(void *arg, int64_t b, int64_t e, int worker) {
   gr_worker *wk = &ps->workers[worker];
   if (a->mode == 0) {
     if (a->fluid)
-      gather_range(ps, b, e, wk, 1, 0, 1, 0, 0); /* F_ext enters F; the drag does not */
+      g_mode0_fluid(ps, b, e, wk, 1); /* F_ext enters F; the drag does not */
     else
-      gather_range(ps, b, e, wk, 0, 0, 1, 0, 0);
+      g_mode0_plain(ps, b, e, wk, 1);
   } else if (a->mode == 1) {
     if (a->fluid)
-      GR_GATHER_FLUID(1, 0, 0);
+      GR_GATHER_FLUID(00);
     else
-      gather_range(ps, b, e, wk, 0, 1, a->wext, 0, 0);
+      g_0w_00(ps, b, e, wk, a->wext);
   } else {
     const int pred = ps->use_damping;
     if (a->fluid) {
       if (pred)
-        GR_GATHER_FLUID(1, 1, 1);
+        GR_GATHER_FLUID(11);
       else
-        GR_GATHER_FLUID(1, 1, 0);
+        GR_GATHER_FLUID(10);
     } else {
       if (pred)
-        gather_range(ps, b, e, wk, 0, 1, a->wext, 1, 1);
+        g_0w_11(ps, b, e, wk, a->wext);
       else
-        gather_range(ps, b, e, wk, 0, 1, a->wext, 1, 0);
+        g_0w_10(ps, b, e, wk, a->wext);
     }
     if (a->ghosts) granula__ghost_forward_range(ps, ps->xs, ps->vs, ps->ws, b, e);
   }
@@ -509,7 +642,21 @@ static void swap_spare(granula_particles *ps, int b) {
   q = ps->x[b], ps->x[b] = ps->xs, ps->xs = q;
   q = ps->v[b], ps->v[b] = ps->vs, ps->vs = q;
   q = ps->w[b], ps->w[b] = ps->ws, ps->ws = q;
-  if (ps->fluid_mode && !ps->energy_off) q = ps->wext[b], ps->wext[b] = ps->wexts, ps->wexts = q;
+  ps->wpsel ^= 1; /* the next drift's work partials become the drift's */
+}
+
+/* Commit of the external work of a step whose passes tracked it (pass_arg wext): the block
+ * partials of the drift (fluid forces only) and of the kick, in block order. */
+static void wext_fold(granula_particles *ps, int fluid) {
+  const int64_t nb = (ps->nlocal + GR_WBLOCK - 1) / GR_WBLOCK;
+  const double *restrict p = ps->wpart;
+  const int d = ps->wpsel;
+  double acc = 0.0;
+  for (int64_t k = 0; k < nb; k++) {
+    if (fluid) acc += p[3 * k + d];
+    acc += p[3 * k + 2];
+  }
+  ps->wext_removed += acc;
 }
 
 /* The first offender (smallest slot) over all workers; -1 if none. */
@@ -568,20 +715,13 @@ static void setup_forces(granula_particles *ps, int forces) {
 static int unstable_message(granula_particles *ps, const char *fn, int bad);
 
 /* Whether the steps about to run change the external work (fluid forces or
- * a moving wall, and the energy tracking on).  If not, the step leaves wext
- * untouched: it makes both buffers equal once (wext_synced) and then skips
- * the array. */
-static int wext_changes(granula_particles *ps) {
-  int moving = ps->fluid_mode != 0 && !ps->energy_off;
-  for (int w = 0; w < ps->nwall && !moving && !ps->energy_off; w++)
-    moving = ps->wall[w].active && (ps->wall[w].v[0] != 0 || ps->wall[w].v[1] != 0 || ps->wall[w].v[2] != 0);
-  if (moving) {
-    ps->wext_synced = 0;
-  } else if (!ps->wext_synced) {
-    memcpy(ps->wext[ps->cur ^ 1], ps->wext[ps->cur], (size_t)ps->nlocal * sizeof(double));
-    ps->wext_synced = 1;
-  }
-  return moving;
+ * a moving wall, and the energy tracking on; pass_arg wext).  If not, the
+ * passes skip it; without moving walls the kick skips the walls' work (zero). */
+static int wext_changes(const granula_particles *ps) {
+  if (ps->energy_off) return 0;
+  for (int w = 0; w < ps->nwall; w++)
+    if (ps->wall[w].active && (ps->wall[w].v[0] != 0 || ps->wall[w].v[1] != 0 || ps->wall[w].v[2] != 0)) return 2;
+  return ps->fluid_mode != 0;
 }
 
 static int nthreads_capped(granula_ctx *ctx) {
@@ -690,6 +830,8 @@ typedef struct {
  * the slots) to where the measured times, spread linearly over the slots
  * of each range, would be equal.  Only the speed depends on the split: every slot's arithmetic is
  * the same. */
+static int64_t wblock_round(int64_t s) { return (s + GR_WBLOCK / 2) / GR_WBLOCK * GR_WBLOCK; }
+
 static void rebalance(region *r, int64_t *tf, int q) {
   const int T = r->T;
   double total = 0;
@@ -717,10 +859,22 @@ static void rebalance(region *r, int64_t *tf, int q) {
     nb[k] = tf[k] + move;
   }
   for (int k = 1; k < T; k++) {
+    if (q == 1) nb[k] = wblock_round(nb[k]); /* the kick's ranges start at block boundaries */
     if (nb[k] < nb[k - 1]) nb[k] = nb[k - 1];
     if (nb[k] > nb[T]) nb[k] = nb[T];
   }
   for (int k = 1; k < T; k++) tf[k] = nb[k];
+}
+
+/* The kick's (and drift's) range boundaries at multiples of GR_WBLOCK (the nearest; the work's
+ * block partials are summed by one worker each); the last range ends at nlocal. */
+static void align_gather(granula_particles *ps, int T) {
+  const int64_t n = ps->gather_first[T];
+  for (int k = 1; k < T; k++) {
+    int64_t v = wblock_round(ps->gather_first[k]);
+    if (v < ps->gather_first[k - 1]) v = ps->gather_first[k - 1];
+    ps->gather_first[k] = v < n ? v : n;
+  }
 }
 
 static void region_barrier(region *r, int *local) { granula__barrier_wait(&r->bar, local); }
@@ -778,6 +932,7 @@ static void region_fn(void *arg, int64_t b, int64_t e, int worker) {
         ps->contacts_valid = 0;
       } else {
         const int cb = ps->cur, nb = cb ^ 1;
+        if (r->a.wext) wext_fold(ps, r->a.fluid);
         wall_forces(ps, nb);
         ps->cur = nb;
         ps->rbuf = nb;
@@ -816,6 +971,7 @@ static int integrate_threads(granula_particles *ps, int64_t nsteps, const char *
     if (st) return st;
     int T = nthreads_capped(ctx);
     if (ps->ntasks != T) granula__partition(ps);
+    align_gather(ps, T);
     region r;
     memset(&r, 0, sizeof r);
     r.ps = ps;
@@ -931,6 +1087,7 @@ int granula__integrate(granula_particles *ps, int64_t nsteps) {
       ps->contacts_valid = 0; /* the reactions are those of the rejected step */
       return unstable_message(ps, fn, bad);
     }
+    if (a.wext) wext_fold(ps, a.fluid);
     wall_forces(ps, n);
     ps->cur = n;
     ps->rbuf = n;
