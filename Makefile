@@ -107,6 +107,8 @@ $(B)/examples/%: examples/%.cpp $(B)/stage/.stamp
 
 test-examples: $(EXAMPLES) $(EXAMPLES_CXX)
 	@echo "examples built through pkg-config: $(notdir $(EXAMPLES) $(EXAMPLES_CXX))"
+	@for d in 0 1 2; do o=$(B)/examples/porous_bed_$$d.txt; \
+	  $(B)/examples/porous_bed 1e-6 $$d > $$o || { cat $$o; exit 1; }; tail -4 $$o | head -2; done
 
 # ---------------------------------------------------------------- tests
 TEST_SRCS := $(sort $(wildcard tests/test_*.c))

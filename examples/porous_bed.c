@@ -14,7 +14,8 @@
  *   k = n^(chi + 2) rho_f g D^2 / (18 mu (1 - n))            (0.476 m/s for sample A)
  * and Ergun's (1952) viscous term k = n^3 rho_f g D^2 / (150 mu (1 - n)^2) (Kozeny-Carman,
  * thesis Eq. 6.2 with 150: 0.529 m/s).  The thesis measured 0.48 m/s.  At i = 1e-6 the grain
- * Reynolds number is ~1e-3: the Stokes limit.
+ * Reynolds number is ~1e-3: the Stokes limit.  Exits with failure if k is more than 1% from the
+ * drag model's Stokes limit at a gradient up to 1e-4 (`make check` runs it with each model).
  *
  * Build (as `make check` does): cc porous_bed.c $(pkg-config --cflags --libs granula) -lm */
 #include <granula.h>
@@ -116,9 +117,13 @@ int main(int argc, char **argv) {
   printf("  Kozeny-Carman (Ergun viscous)  %.4f m/s\n", k_kc);
   printf("  the thesis (sample A)          0.48 m/s\n");
 
+  /* 1%: at i = 1e-6 the measured k sits 0.0-0.2% below the Stokes limit (C_d's finite-Re term,
+   * ~1e-3, and the steady criterion); a wrong drag sum, porosity or exchange is off by far more */
+  const int ok = fabs(k / k_model - 1) < 0.01 || i_grad > 1e-4;
   granula_coupler_destroy(cpl);
   granula_grid_destroy(grid);
   granula_particles_destroy(ps);
   granula_ctx_destroy(ctx);
-  return EXIT_SUCCESS;
+  if (!ok) fprintf(stderr, "porous_bed: k is more than 1%% from the drag model's Stokes limit\n");
+  return ok ? EXIT_SUCCESS : EXIT_FAILURE;
 }
