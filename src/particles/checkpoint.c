@@ -141,7 +141,7 @@ static int ps_write(const granula_particles *ps, granula__wstream *w) {
     granula__w_f64s(w, ps->f[c] + 3 * s, 3);
     granula__w_f64s(w, ps->t[c] + 3 * s, 3);
     granula__w_f64(w, ps->diss[c][s]);
-    granula__w_f64(w, ps->wext[c][s]);
+    granula__w_f64(w, 0.0); /* the per-particle external work of the format: all of it is in wext_removed */
     granula__w_f64s(w, ps->xbuild + 3 * s, 3);
     if (ps->has_fluid) {
       granula__w_f64s(w, ps->fext + 3 * s, 3);
@@ -215,6 +215,8 @@ typedef struct {
   int have_r;
   int64_t rnp, rnw;
   double *rr, *rw; /* reactions, list order */
+  double wext_slots; /* the per-particle external work of a checkpoint written before session 5 (its
+                        steps kept the work per slot; now it is all in wext_removed), slot order */
 } pload;
 
 static int fin3(const double *a) { return isfinite(a[0]) && isfinite(a[1]) && isfinite(a[2]); }
@@ -367,8 +369,8 @@ static int read_par(granula__rstream *r, granula_particles *t, pload *L, uint64_
       memcpy(t->f[b] + 3 * s, a + 10, 3 * sizeof(double));
       memcpy(t->t[b] + 3 * s, a + 13, 3 * sizeof(double));
       t->diss[b][s] = a[16];
-      t->wext[b][s] = a[17];
     }
+    L->wext_slots += a[17];
     memcpy(t->xbuild + 3 * s, a + 18, 3 * sizeof(double));
     if (L->has_fluid) {
       memcpy(t->fext + 3 * s, a + 21, 3 * sizeof(double));
@@ -457,6 +459,7 @@ static int ps_finish(granula__rstream *r, granula_particles *t, pload *L) {
   int64_t n = L->n;
   t->nlocal = n;
   t->next_id = L->next_id;
+  t->wext_removed += L->wext_slots;
   for (int64_t s = 0; s < n; s++) t->rank_id[s] = t->id[s];
   if (n > 1) qsort(t->rank_id, (size_t)n, sizeof(int64_t), cmp_i64);
   for (int64_t e = 0; e < t->ncarry; e++) {

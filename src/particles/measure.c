@@ -164,9 +164,7 @@ int granula_particles_measure(const granula_particles *cps, int q, double *out) 
       return GRANULA_OK;
     }
     case GRANULA_M_EXTERNAL_WORK: {
-      double e = ps->wext_removed;
-      for (int64_t s = 0; s < n; s++) e += ps->wext[c][s];
-      *out = e;
+      *out = ps->wext_removed; /* all of it: the steps add their block sums at each commit */
       return GRANULA_OK;
     }
     case GRANULA_M_NEIGHBOR_PAIRS: {

@@ -42,7 +42,6 @@ static int slot_arrays(granula_particles *ps, gr_arr *a) {
     A(ps->f[b], 3 * sizeof(double));
     A(ps->t[b], 3 * sizeof(double));
     A(ps->diss[b], sizeof(double));
-    A(ps->wext[b], sizeof(double));
   }
   A(ps->xs, 4 * sizeof(double));
   A(ps->vs, 3 * sizeof(double));
@@ -212,7 +211,6 @@ void granula__ps_compact(granula_particles *ps, const unsigned char *keep) {
     if (!keep[s]) {
       ps->slot_of_id[ps->id[s]] = -1;
       ps->diss_removed += ps->diss[ps->cur][s];
-      ps->wext_removed += ps->wext[ps->cur][s];
     }
   }
   for (int i = 0; i < na; i++) {
@@ -433,7 +431,6 @@ int granula_particles_add(granula_particles *ps, size_t n, const double *pos, co
       }
       ps->x[b][4 * s + 3] = radius[i];
       ps->diss[b][s] = 0.0;
-      ps->wext[b][s] = 0.0;
     }
     ps->matid[s] = mat[i];
     ps->fixed[s] = 0;

@@ -139,7 +139,6 @@ struct granula_particles {
   double *vp, *wp;  /* 3+3, velocities predicted at the force time (allocated when a damping
                        kernel is first committed: has_pred) */
   int has_pred;
-  double *wext[2]; /* 1 cumulative external work (cap_local) */
   /* spare state buffer (cap_all): the closing half kick of a step also
    * drifts the next step into it (the committed buffers stay intact until
    * the step validated); then it is swapped with the buffer the next step
@@ -150,7 +149,7 @@ struct granula_particles {
    * wpart[3k + wpsel] the drift's half kicks of the step being computed, wpart[3k + (wpsel ^ 1)]
    * the next step's drift (fused kick; wpsel flips at the commit), wpart[3k + 2] the closing half
    * kicks and the moving walls' work.  The commit of a step adds them in block order to
-   * wext_removed; the per-slot wext arrays are not written by the steps. */
+   * wext_removed (the only store of the work: there is none per slot). */
   double *wpart;
   int wpsel;
   /* static-ish per slot */
@@ -243,8 +242,8 @@ struct granula_particles {
   int64_t step;
   double lost;
   double diss_removed; /* accumulator of removed particles */
-  double wext_removed; /* external work outside the per-slot wext: that of removed particles and all
-                          of the steps' (the block partials of wpart, added at each commit) */
+  double wext_removed; /* the cumulative external work (GRANULA_M_EXTERNAL_WORK): the steps' block
+                          partials of wpart, added at each commit (removed particles keep theirs) */
   int64_t rebuilds;
   double t_neigh, t_force, t_integ; /* seconds */
   gr_worker workers[GR_MAXWORKERS];
