@@ -711,6 +711,49 @@ START_TEST(engine_configuration) {
 }
 END_TEST
 
+/* The fluid thread of concurrent mode: one per coupler, started at the first concurrent exchange,
+ * kept across exchanges and calls, joined by granula_coupler_destroy.  Counted from the kernel's
+ * thread count of the process (/proc/self/status, Linux; the test checks nothing elsewhere). */
+static int thread_count(void) {
+  FILE *f = fopen("/proc/self/status", "r");
+  if (!f) return -1;
+  char line[256];
+  int n = -1;
+  while (fgets(line, sizeof line, f))
+    if (sscanf(line, "Threads: %d", &n) == 1) break;
+  fclose(f);
+  return n;
+}
+
+START_TEST(fluid_thread_lifetime) {
+  const int64_t n[3] = {2, 2, 4};
+  const double lo[3] = {0, 0, 0}, hi[3] = {0.02, 0.02, 0.04};
+  const int per[3] = {1, 1, 0};
+  const int base = thread_count();
+  for (int round = 0; round < 3; round++) {
+    scene s;
+    scene_make(&s, n, lo, hi, 2650, 10, 1e-5, per, -G);
+    const double pos[6] = {0.005, 0.005, 0.03, 0.015, 0.015, 0.02}, rad[2] = {1e-3, 1e-3};
+    const int mats[2] = {s.mat, s.mat};
+    GR_OK(s.ctx, granula_particles_add(s.ps, 2, pos, NULL, rad, mats, NULL));
+    GR_OK(s.ctx, granula_coupler_set_substeps(s.c, 5));
+    GR_OK(s.ctx, granula_coupler_step(s.c, 2)); /* sequential: no thread */
+    if (base > 0) ck_assert_int_eq(thread_count(), base);
+    GR_OK(s.ctx, granula_coupler_set_mode(s.c, GRANULA_COUPLE_CONCURRENT));
+    GR_OK(s.ctx, granula_coupler_step(s.c, 4));
+    if (base > 0) ck_assert_int_eq(thread_count(), base + 1);
+    for (int k = 0; k < 5; k++) GR_OK(s.ctx, granula_coupler_step(s.c, 1)); /* the same thread */
+    if (base > 0) ck_assert_int_eq(thread_count(), base + 1);
+    GR_OK(s.ctx, granula_coupler_set_mode(s.c, GRANULA_COUPLE_SEQUENTIAL));
+    GR_OK(s.ctx, granula_coupler_step(s.c, 2)); /* idle thread, sequential exchanges */
+    GR_OK(s.ctx, granula_coupler_destroy(s.c));
+    s.c = NULL;
+    if (base > 0) ck_assert_int_eq(thread_count(), base); /* joined */
+    scene_free(&s);
+  }
+}
+END_TEST
+
 Suite *granula_suite_coupler(void);
 Suite *granula_suite_coupler(void) {
   Suite *s = suite_create("coupler");
@@ -728,6 +771,7 @@ Suite *granula_suite_coupler(void) {
   tcase_set_timeout(ta, 120);
   tcase_add_test(ta, api_errors_and_diagnostics);
   tcase_add_test(ta, empty_and_lost_particles);
+  tcase_add_test(ta, fluid_thread_lifetime);
   tcase_add_test(ta, concurrent_pipeline_resumable_deterministic);
   tcase_add_test(ta, coupler_nomem);
   tcase_add_test(ta, engine_configuration);
