@@ -253,7 +253,7 @@ GRANULA_API int granula_particles_set_skin(granula_particles *ps, double skin);
  * the dampers (GRANULA_M_DISSIPATED) and the work of drag, external forces
  * and moving walls (GRANULA_M_EXTERNAL_WORK).  Off, the linear-law kernels
  * skip the dissipation (about 5 % of the instructions of a step on a
- * flowing column) and the kicks skip the work terms (about 30 % of a step
+ * flowing column) and the kicks skip the work terms (about 11 % of a step
  * with drag); GRANULA_M_DISSIPATED and GRANULA_M_EXTERNAL_WORK stay at the
  * values reached while it was on.  Positions, velocities, forces, springs
  * and every other output are bitwise the same either way.  The
