@@ -167,6 +167,15 @@ GR_INLINE gr_v4 v4_work_a(gr_v4 acc, gr_v4 a, gr_v4 v0, gr_v4 v1, double A, gr_v
 }
 #endif
 
+/* One drag half kick with its work: v1 = v4_relax(v0, ...), and the work terms of J = A (u - v0)
+ * + K times v0 + v1 added to acc (the drift's half kick and both of the fused kick's) */
+GR_INLINE gr_v4 v4_drag_half(gr_v4 v0, gr_v4 u, double om, double kf, gr_v4 F, double A, gr_v4 K, gr_v4 *acc) {
+  gr_v4 a;
+  const gr_v4 v1 = v4_relax(v0, u, om, kf, F, &a);
+  *acc = v4_work_a(*acc, a, v0, v1, A, K);
+  return v1;
+}
+
 /* Half kick of velocity by dt/2 with force F (incl. gravity and F_ext),
  * FLUID = 2: plus the exact drag relaxation toward u with coefficient c:
  *   v <- v + om (u - v) + kf F,  om = 1 - e^-x,  kf = (dt/2) phi(x) / m,
@@ -261,13 +270,12 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
     double vv[3] = {vc[3 * s], vc[3 * s + 1], vc[3 * s + 2]};
     if (FLUID == 2 && WORK) {
       /* as the fused kick computes it */
-      const gr_v4 v0 = v4(vv[0], vv[1], vv[2]), Fv = v4(fc[3 * s], fc[3 * s + 1], fc[3 * s + 2]);
-      gr_v4 a;
-      const gr_v4 v1 = v4_relax(v0, v4(du[3 * s], du[3 * s + 1], du[3 * s + 2]), dk[2 * s], dk[2 * s + 1], Fv, &a);
-      vv[0] = v4_get(v1, 0), vv[1] = v4_get(v1, 1), vv[2] = v4_get(v1, 2);
+      const gr_v4 Fv = v4(fc[3 * s], fc[3 * s + 1], fc[3 * s + 2]);
       const double m = mass[s];
       const gr_v4 K = v4_kfac(m * dk[2 * s + 1] - h, Fv, h, v4(fext[3 * s], fext[3 * s + 1], fext[3 * s + 2]));
-      wacc = v4_work_a(wacc, a, v0, v1, m * dk[2 * s], K);
+      const gr_v4 v1 = v4_drag_half(v4(vv[0], vv[1], vv[2]), v4(du[3 * s], du[3 * s + 1], du[3 * s + 2]), dk[2 * s],
+                                    dk[2 * s + 1], Fv, m * dk[2 * s], K, &wacc);
+      vv[0] = v4_get(v1, 0), vv[1] = v4_get(v1, 1), vv[2] = v4_get(v1, 2);
     } else {
       const double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, WORK, FLUID ? fext + 3 * s : NULL,
                                     FLUID == 2 ? dk + 2 * s : NULL, FLUID == 2 ? du + 3 * s : NULL);
@@ -441,11 +449,8 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
       /* the drag half kick lane by lane (the same values as half_kick) */
       uv = v4(ul[0], ul[1], ul[2]);
       Fv = v4(fx, fy, fz);
-      const gr_v4 v0k = v4(vv[0], vv[1], vv[2]);
-      gr_v4 a0;
-      v1k = v4_relax(v0k, uv, dl[0], dl[1], Fv, &a0);
+      v1k = v4_drag_half(v4(vv[0], vv[1], vv[2]), uv, dl[0], dl[1], Fv, Ak, Kk, &wacc);
       vv[0] = v4_get(v1k, 0), vv[1] = v4_get(v1k, 1), vv[2] = v4_get(v1k, 2);
-      wacc = v4_work_a(wacc, a0, v0k, v1k, Ak, Kk);
     } else {
       work = half_kick(vv, Fl, h, im[s], FLUID, wext, fe, dl, ul);
     }
@@ -472,10 +477,8 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     /* the next drift, as drift_range computes it from the committed state */
     double v2[3] = {vv[0], vv[1], vv[2]};
     if (SHARE) {
-      gr_v4 a1;
-      const gr_v4 v2k = v4_relax(v1k, uv, dl[0], dl[1], Fv, &a1);
+      const gr_v4 v2k = v4_drag_half(v1k, uv, dl[0], dl[1], Fv, Ak, Kk, &wacc2);
       v2[0] = v4_get(v2k, 0), v2[1] = v4_get(v2k, 1), v2[2] = v4_get(v2k, 2);
-      wacc2 = v4_work_a(wacc2, a1, v1k, v2k, Ak, Kk);
     } else {
       const double work2 = half_kick(v2, Fl, h, im[s], FLUID, wext, fe, dl, ul);
       if (FLUID && wext) wsum2 += work2;
