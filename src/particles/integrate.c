@@ -127,11 +127,14 @@ GR_INLINE gr_v4 v4_zero(void) { return (gr_v4){0.0, 0.0, 0.0, 0.0}; }
 GR_INLINE gr_v4 v4_kfac(double B, gr_v4 F, double h, gr_v4 fe) { return B * F + h * fe; }
 GR_INLINE double v4_block(gr_v4 acc) { return 0.5 * ((acc[0] + acc[1]) + acc[2]); }
 GR_INLINE double v4_get(gr_v4 v, int d) { return v[d]; }
-/* the drag half kick v1 = (v0 + om (u - v0)) + kf F lane by lane (the scalar expression of
- * half_kick, the same rounding: no contraction in ISO C mode) and a = u - v0 */
-GR_INLINE gr_v4 v4_relax(gr_v4 v0, gr_v4 u, double om, double kf, gr_v4 F, gr_v4 *a) {
+/* C = om u + kf F, the part of a drag half kick that does not depend on v (the same for both
+ * half kicks of a fused kick), lane by lane */
+GR_INLINE gr_v4 v4_dragc(gr_v4 u, double om, double kf, gr_v4 F) { return om * u + kf * F; }
+/* the drag half kick v1 = e v0 + C lane by lane (the scalar expression of drag_kick, the same
+ * rounding: no contraction in ISO C mode) and a = u - v0 */
+GR_INLINE gr_v4 v4_relax(gr_v4 v0, gr_v4 u, double e, gr_v4 C, gr_v4 *a) {
   *a = u - v0;
-  return (v0 + om * *a) + kf * F;
+  return e * v0 + C;
 }
 /* acc + (A a + K)(v0 + v1), a = u - v0 */
 GR_INLINE gr_v4 v4_work_a(gr_v4 acc, gr_v4 a, gr_v4 v0, gr_v4 v1, double A, gr_v4 K) {
@@ -153,11 +156,16 @@ GR_INLINE gr_v4 v4_kfac(double B, gr_v4 F, double h, gr_v4 fe) {
 }
 GR_INLINE double v4_block(gr_v4 acc) { return 0.5 * ((acc.l[0] + acc.l[1]) + acc.l[2]); }
 GR_INLINE double v4_get(gr_v4 v, int d) { return v.l[d]; }
-GR_INLINE gr_v4 v4_relax(gr_v4 v0, gr_v4 u, double om, double kf, gr_v4 F, gr_v4 *a) {
+GR_INLINE gr_v4 v4_dragc(gr_v4 u, double om, double kf, gr_v4 F) {
+  gr_v4 r;
+  for (int d = 0; d < 4; d++) r.l[d] = om * u.l[d] + kf * F.l[d];
+  return r;
+}
+GR_INLINE gr_v4 v4_relax(gr_v4 v0, gr_v4 u, double e, gr_v4 C, gr_v4 *a) {
   gr_v4 r;
   for (int d = 0; d < 4; d++) {
     a->l[d] = u.l[d] - v0.l[d];
-    r.l[d] = (v0.l[d] + om * a->l[d]) + kf * F.l[d];
+    r.l[d] = e * v0.l[d] + C.l[d];
   }
   return r;
 }
@@ -169,28 +177,42 @@ GR_INLINE gr_v4 v4_work_a(gr_v4 acc, gr_v4 a, gr_v4 v0, gr_v4 v1, double A, gr_v
 
 /* One drag half kick with its work: v1 = v4_relax(v0, ...), and the work terms of J = A (u - v0)
  * + K times v0 + v1 added to acc (the drift's half kick and both of the fused kick's) */
-GR_INLINE gr_v4 v4_drag_half(gr_v4 v0, gr_v4 u, double om, double kf, gr_v4 F, double A, gr_v4 K, gr_v4 *acc) {
+GR_INLINE gr_v4 v4_drag_half(gr_v4 v0, gr_v4 u, double e, gr_v4 C, double A, gr_v4 K, gr_v4 *acc) {
   gr_v4 a;
-  const gr_v4 v1 = v4_relax(v0, u, om, kf, F, &a);
+  const gr_v4 v1 = v4_relax(v0, u, e, C, &a);
   *acc = v4_work_a(*acc, a, v0, v1, A, K);
   return v1;
 }
 
+/* The exact drag relaxation toward u with coefficient c in a half kick of
+ * dt/2 with force F (incl. gravity and F_ext):
+ *   v <- u + e^-x (v - u) + kf F = e v + C,  C = om u + kf F,
+ *   om = 1 - e^-x,  e = 1 - om,  kf = (dt/2) phi(x) / m,
+ *   x = c dt / (2m),  phi(x) = (1 - e^-x)/x  (om, kf cached per slot).
+ * C does not depend on v: a fused kick (two half kicks with the same F)
+ * computes it once, and each half kick is then one multiply and one add per
+ * component on the path from v, as the plain kick v + (h/m) F (c = 0 gives
+ * e = 1, C = (h/m) F: the plain kick's values).  drag_c / drag_kick without
+ * the work (energy tracking off; with it, v4_dragc / v4_relax do the same
+ * lane by lane). */
+GR_INLINE void drag_c(double *restrict C, const double *restrict u, const double *restrict F, double om, double kf) {
+  for (int d = 0; d < 3; d++) C[d] = om * u[d] + kf * F[d];
+}
+GR_INLINE void drag_kick(double *restrict vv, double e, const double *restrict C) {
+  for (int d = 0; d < 3; d++) vv[d] = e * vv[d] + C[d];
+}
+
 /* Half kick of velocity by dt/2 with force F (incl. gravity and F_ext),
- * FLUID = 2: plus the exact drag relaxation toward u with coefficient c:
- *   v <- v + om (u - v) + kf F,  om = 1 - e^-x,  kf = (dt/2) phi(x) / m,
- *   x = c dt / (2m),  phi(x) = (1 - e^-x)/x  (om, kf cached per slot),
- * here only without the work (energy tracking off; with it, v4_relax does
- * the same lane by lane).  FLUID = 1 and WORK: returns the work of F_ext in
- * this half kick; without it only the velocity, by the same expressions:
- * the trajectories do not depend on WORK. */
+ * FLUID = 2: plus the drag relaxation (drag_kick).  FLUID = 1 and WORK:
+ * returns the work of F_ext in this half kick; without it only the velocity,
+ * by the same expressions: the trajectories do not depend on WORK. */
 GR_INLINE double half_kick(double *restrict vv, const double *restrict F, double h, double im, const int FLUID,
                            const int WORK, const double *restrict fext, const double *restrict dk,
                            const double *restrict u) {
   if (FLUID == 2) {
-    const double v0[3] = {vv[0], vv[1], vv[2]};
-    const double om = dk[0], kf = dk[1];
-    for (int d = 0; d < 3; d++) vv[d] = v0[d] + om * (u[d] - v0[d]) + kf * F[d];
+    double C[3];
+    drag_c(C, u, F, dk[0], dk[1]);
+    drag_kick(vv, 1.0 - dk[0], C);
     return 0.0;
   }
   if (FLUID == 0 || !WORK) {
@@ -273,8 +295,9 @@ GR_INLINE void drift_range(granula_particles *ps, int64_t b, int64_t e, gr_worke
       const gr_v4 Fv = v4(fc[3 * s], fc[3 * s + 1], fc[3 * s + 2]);
       const double m = mass[s];
       const gr_v4 K = v4_kfac(m * dk[2 * s + 1] - h, Fv, h, v4(fext[3 * s], fext[3 * s + 1], fext[3 * s + 2]));
-      const gr_v4 v1 = v4_drag_half(v4(vv[0], vv[1], vv[2]), v4(du[3 * s], du[3 * s + 1], du[3 * s + 2]), dk[2 * s],
-                                    dk[2 * s + 1], Fv, m * dk[2 * s], K, &wacc);
+      const gr_v4 uv = v4(du[3 * s], du[3 * s + 1], du[3 * s + 2]);
+      const gr_v4 v1 = v4_drag_half(v4(vv[0], vv[1], vv[2]), uv, 1.0 - dk[2 * s],
+                                    v4_dragc(uv, dk[2 * s], dk[2 * s + 1], Fv), m * dk[2 * s], K, &wacc);
       vv[0] = v4_get(v1, 0), vv[1] = v4_get(v1, 1), vv[2] = v4_get(v1, 2);
     } else {
       const double work = half_kick(vv, fc + 3 * s, h, im[s], FLUID, WORK, FLUID ? fext + 3 * s : NULL,
@@ -444,13 +467,19 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
       Kk = v4_kfac(m * dl[1] - h, v4(fx, fy, fz), h, v4(fe[0], fe[1], fe[2]));
     }
     double work = 0.0;
-    gr_v4 v1k = v4_zero(), uv = v4_zero(), Fv = v4_zero();
+    gr_v4 v1k = v4_zero(), uv = v4_zero(), Ck = v4_zero();
+    /* FLUID = 2: the drag kick's C = om u + kf F of both half kicks, computed once */
+    double Cd[3] = {0.0, 0.0, 0.0};
+    const double ed = 1.0 - dl[0];
     if (SHARE) {
-      /* the drag half kick lane by lane (the same values as half_kick) */
+      /* the drag half kick lane by lane (the same values as drag_kick) */
       uv = v4(ul[0], ul[1], ul[2]);
-      Fv = v4(fx, fy, fz);
-      v1k = v4_drag_half(v4(vv[0], vv[1], vv[2]), uv, dl[0], dl[1], Fv, Ak, Kk, &wacc);
+      Ck = v4_dragc(uv, dl[0], dl[1], v4(fx, fy, fz));
+      v1k = v4_drag_half(v4(vv[0], vv[1], vv[2]), uv, ed, Ck, Ak, Kk, &wacc);
       vv[0] = v4_get(v1k, 0), vv[1] = v4_get(v1k, 1), vv[2] = v4_get(v1k, 2);
+    } else if (FLUID == 2) {
+      drag_c(Cd, ul, Fl, dl[0], dl[1]);
+      drag_kick(vv, ed, Cd);
     } else {
       work = half_kick(vv, Fl, h, im[s], FLUID, wext, fe, dl, ul);
     }
@@ -477,8 +506,10 @@ GR_INLINE void gather_range(granula_particles *ps, int64_t b, int64_t e, gr_work
     /* the next drift, as drift_range computes it from the committed state */
     double v2[3] = {vv[0], vv[1], vv[2]};
     if (SHARE) {
-      const gr_v4 v2k = v4_drag_half(v1k, uv, dl[0], dl[1], Fv, Ak, Kk, &wacc2);
+      const gr_v4 v2k = v4_drag_half(v1k, uv, ed, Ck, Ak, Kk, &wacc2);
       v2[0] = v4_get(v2k, 0), v2[1] = v4_get(v2k, 1), v2[2] = v4_get(v2k, 2);
+    } else if (FLUID == 2) {
+      drag_kick(v2, ed, Cd);
     } else {
       const double work2 = half_kick(v2, Fl, h, im[s], FLUID, wext, fe, dl, ul);
       if (FLUID && wext) wsum2 += work2;
