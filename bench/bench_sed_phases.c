@@ -1,0 +1,182 @@
+/* Coupling overhead over a whole batch sedimentation (Zhao thesis Ch. 6.2.2), phase by phase.
+ *
+ * bench_coupler measures the overhead on the suspension at t = 0: grains that touch nothing, so
+ * the DEM alone is at its cheapest and the fluid's share at its largest.  The case itself runs
+ * from that suspension to a deposit in which every grain is in contact.  This program runs the
+ * case (tests/validate/coupler_common.h: the thesis's PSD, porosity 0.89, K_n = 3e7 N/m, 5 mm
+ * cells, interval 100; a shorter prism, H = 0.1 m by default) and at `probes` instants evenly
+ * spaced in time copies its state, through in-memory checkpoints, into twins that each run
+ * `steps` DEM steps from exactly that state:
+ *   DEM:      the particles alone, drag coefficient, drag velocity and external force zeroed;
+ *   DEM+drag: the particles alone with the fluid fields of the exchange (what the particle
+ *             engine pays for the drag relaxation);
+ *   seq, conc: the coupled system at interval 100, sequential and concurrent.
+ * Each twin is timed with energy tracking on and off (best of `reps`).  The main run is not
+ * disturbed: it continues from its own state.  The overhead of the case is the ratio of the
+ * summed times (equal weight per probe: the probes are evenly spaced in time and the particle
+ * count is constant), against the DEM alone at the same tracking setting.
+ *
+ * A twin runs one exchange (100 steps, not timed: the neighbour lists are rebuilt), then `steps`
+ * timed steps (2000 by default, 0.4 ms): its contacts are those of the main run's
+ * state and change little in that time; the DEM twin feels no buoyancy, which changes the
+ * contact forces of the deposit but not its contacts.
+ * One thread per context.  The concurrent twin needs a free core for its fluid thread: run with
+ * both CPU slots held (`/work/bin/cpurun --both`).
+ * Usage: bench_sed_phases [H = 0.1 m] [t_end = 0.7 s] [probes = 8] [steps = 2000] [reps = 2] */
+#include "tests/validate/coupler_common.h"
+
+#include <time.h>
+
+typedef struct {
+  unsigned char *p;
+  size_t n, cap, off;
+} membuf;
+
+static int mb_write(void *user, const void *data, size_t n) {
+  membuf *b = user;
+  if (b->n + n > b->cap) {
+    size_t cap = b->cap ? b->cap : 1 << 20;
+    while (cap < b->n + n) cap *= 2;
+    unsigned char *q = realloc(b->p, cap);
+    if (!q) return 1;
+    b->p = q, b->cap = cap;
+  }
+  memcpy(b->p + b->n, data, n);
+  b->n += n;
+  return 0;
+}
+
+static size_t mb_read(void *user, void *buf, size_t n) {
+  membuf *b = user;
+  if (n > b->n - b->off) n = b->n - b->off;
+  memcpy(buf, b->p + b->off, n);
+  b->off += n;
+  return n;
+}
+
+#define TRY(ctx, call)                                                                       \
+  do {                                                                                       \
+    int st_ = (call);                                                                        \
+    if (st_) {                                                                               \
+      char m_[512];                                                                          \
+      granula_ctx_last_error(ctx, m_, sizeof m_);                                            \
+      fprintf(stderr, "%s failed: %s (%s)\n", #call, granula_status_name(st_), m_);          \
+      exit(1);                                                                               \
+    }                                                                                        \
+  } while (0)
+
+enum { T_DEM, T_DRAG, T_SEQ, T_CONC, NTWIN };
+static const char *twin_name[NTWIN] = {"DEM", "DEM+drag", "seq", "conc"};
+
+/* ns per particle-step of `steps` steps of one twin from the checkpoints: pck (particles alone)
+ * or cck (the coupled system) */
+static double twin(const cp_sed *s, int kind, int energy, membuf *pck, membuf *cck, long steps) {
+  granula_ctx *ctx;
+  TRY(NULL, granula_ctx_create(NULL, NULL, &ctx));
+  granula_particles *ps;
+  granula_grid *g = NULL;
+  granula_coupler *c = NULL;
+  TRY(ctx, granula_particles_create(ctx, &ps));
+  if (kind == T_DEM || kind == T_DRAG) {
+    pck->off = 0;
+    TRY(ctx, granula_particles_load(ps, mb_read, pck));
+    if (kind == T_DEM) {
+      int64_t n;
+      TRY(ctx, granula_particles_count(ps, &n));
+      double *z = calloc((size_t)(3 * n), sizeof *z);
+      if (!z) exit(1);
+      TRY(ctx, granula_particles_set(ps, GRANULA_P_DRAG_COEFF, 0, n, z));
+      TRY(ctx, granula_particles_set(ps, GRANULA_P_DRAG_VELOCITY, 0, n, z));
+      TRY(ctx, granula_particles_set(ps, GRANULA_P_EXTERNAL_FORCE, 0, n, z));
+      free(z);
+    }
+  } else {
+    const double lo[3] = {0, 0, 0}, hi[3] = {s->W, s->W, s->H};
+    const int64_t nc[3] = {s->ncell[0], s->ncell[1], s->ncell[2]};
+    TRY(ctx, granula_grid_create(ctx, nc, lo, hi, &g));
+    TRY(ctx, granula_coupler_create(ctx, ps, g, &c));
+    cck->off = 0;
+    TRY(ctx, granula_coupler_load(c, mb_read, cck));
+    TRY(ctx, granula_coupler_set_mode(c, kind == T_CONC ? GRANULA_COUPLE_CONCURRENT : GRANULA_COUPLE_SEQUENTIAL));
+  }
+  TRY(ctx, granula_particles_set_energy_tracking(ps, energy));
+  /* warm-up, not timed: one exchange (the neighbour lists and contact rows, derived state that a
+   * checkpoint does not hold, are rebuilt in the first step; the fluid thread starts) */
+  if (c)
+    TRY(ctx, granula_coupler_step(c, 1));
+  else
+    TRY(ctx, granula_particles_step(ps, 100));
+  const double t0 = cp_now();
+  if (c)
+    TRY(ctx, granula_coupler_step(c, steps / 100));
+  else
+    TRY(ctx, granula_particles_step(ps, steps));
+  const double t = cp_now() - t0;
+  int64_t n;
+  TRY(ctx, granula_particles_count(ps, &n));
+  granula_coupler_destroy(c);
+  granula_grid_destroy(g);
+  granula_particles_destroy(ps);
+  granula_ctx_destroy(ctx);
+  return t / ((double)n * (double)(steps / 100 * 100)) * 1e9;
+}
+
+int main(int argc, char **argv) {
+  const double H = argc > 1 ? atof(argv[1]) : 0.1, t_end = argc > 2 ? atof(argv[2]) : 0.7;
+  const int probes = argc > 3 ? atoi(argv[3]) : 8;
+  const long steps = argc > 4 ? atol(argv[4]) : 2000;
+  const int reps = argc > 5 ? atoi(argv[5]) : 2;
+  if (!(H >= 0.05 && H <= 1.0) || !(t_end > 0) || probes < 1 || steps < 100 || reps < 1) {
+    fprintf(stderr, "usage: bench_sed_phases [H 0.05..1 m] [t_end > 0 s] [probes >= 1] [steps >= 100] [reps >= 1]\n");
+    return 2;
+  }
+  setvbuf(stdout, NULL, _IOLBF, 0);
+  cp_sed s;
+  cp_sed_config cf = {0.025, H, 3e7, 2e-7, 100, GRANULA_COUPLE_SEQUENTIAL, GRANULA_POROSITY_OVERLAP, 2024};
+  if (cp_sed_make(&s, &cf)) {
+    fprintf(stderr, "scene set-up failed\n");
+    return 1;
+  }
+  printf("batch sedimentation, H = %.2f m, %d grains, %d x %d x %d cells, DEM step 2e-7 s, interval 100; "
+         "%d probes to t = %.2f s, %ld steps per twin, best of %d\n",
+         H, s.n, s.ncell[0], s.ncell[1], s.ncell[2], probes, t_end, steps, reps);
+  printf("  t (s)  settling  coord | ns/particle-step, tracking on:  DEM  DEM+drag   seq   conc | off:  DEM  "
+         "DEM+drag   seq   conc | conc overhead on / off\n");
+  const long per = (long)lround(t_end / probes / (cf.dt * cf.interval)); /* exchanges between probes */
+  double sum[2][NTWIN] = {{0}};
+  const double w0 = cp_now();
+  for (int k = 0; k < probes; k++) {
+    if (k > 0) TRY(s.ctx, granula_coupler_step(s.c, per));
+    membuf pck = {0}, cck = {0};
+    TRY(s.ctx, granula_particles_save(s.ps, mb_write, &pck)); /* (allowed while a coupler uses ps) */
+    TRY(s.ctx, granula_coupler_save(s.c, mb_write, &cck));
+    double t, co;
+    cp_sed_sample m;
+    TRY(s.ctx, granula_particles_measure(s.ps, GRANULA_M_TIME, &t));
+    TRY(s.ctx, granula_particles_measure(s.ps, GRANULA_M_COORDINATION, &co));
+    TRY(s.ctx, cp_sed_measure_particles(&s, &m));
+    double best[2][NTWIN];
+    for (int e = 0; e < 2; e++)
+      for (int q = 0; q < NTWIN; q++) best[e][q] = INFINITY;
+    for (int r = 0; r < reps; r++) /* round-robin: a slow phase of the machine hits every twin */
+      for (int e = 0; e < 2; e++)
+        for (int q = 0; q < NTWIN; q++) best[e][q] = fmin(best[e][q], twin(&s, q, 1 - e, &pck, &cck, steps));
+    free(pck.p), free(cck.p);
+    for (int e = 0; e < 2; e++)
+      for (int q = 0; q < NTWIN; q++) sum[e][q] += best[e][q];
+    printf("  %5.3f  %8.0f  %5.2f |                               %5.1f  %8.1f  %5.1f  %5.1f |      %5.1f  %8.1f  "
+           "%5.1f  %5.1f | %+6.1f%% / %+6.1f%%\n",
+           t, m.nsusp, co, best[0][0], best[0][1], best[0][2], best[0][3], best[1][0], best[1][1], best[1][2],
+           best[1][3], 100 * (best[0][T_CONC] / best[0][T_DEM] - 1), 100 * (best[1][T_CONC] / best[1][T_DEM] - 1));
+  }
+  printf("over the case (sum of the probes), against the DEM alone at the same tracking setting:\n");
+  for (int e = 0; e < 2; e++) {
+    printf("  tracking %-3s:", e == 0 ? "on" : "off");
+    for (int q = 1; q < NTWIN; q++)
+      printf("  %s %+.1f%%", twin_name[q], 100 * (sum[e][q] / sum[e][T_DEM] - 1));
+    printf("  (DEM alone %.1f ns/particle-step on average)\n", sum[e][T_DEM] / probes);
+  }
+  printf("wall %.0f s\n", cp_now() - w0);
+  cp_sed_free(&s);
+  return 0;
+}
