@@ -17,17 +17,25 @@
  * (against the null distribution of shuffled diameters), and the fluid mass balance.
  * Usage: coupler_sedimentation [H = 0.3 m] [t_end = 1.2 s] [interval = 100] [K_n = 3e7 N/m]
  *                              [dt = 2e-7 s] [seed = 2024]
- * (H = 0.1 0.7 100 3e6 6.3e-7 reproduces the earlier reduced run: K_n and dt scaled with H). */
+ * (H = 0.1 0.7 100 3e6 6.3e-7 reproduces the earlier reduced run: K_n and dt scaled with H).
+ * H = 1 runs the thesis's prism (6000 grains; `coupler_sedimentation 1.0 4.0`, about an hour
+ * here): its rows, data and plot are named coupler_sedimentation_1m, a report section of their
+ * own beside the reduced run's. */
 #include "coupler_common.h"
 #include "report.h"
 
-#define EXP "Batch sedimentation (Ch. 6.2.2)"
-
 int main(int argc, char **argv) {
   const double H = argc > 1 ? atof(argv[1]) : 0.3, t_end = argc > 2 ? atof(argv[2]) : 1.2;
+  /* at the thesis's height the rows, data and plot get names of their own (a report section
+   * beside the reduced run's) */
+  const int full = H > 0.999;
+  const char *EXP = full ? "Batch sedimentation at the thesis's size (Ch. 6.2.2, H = 1 m)" : "Batch sedimentation (Ch. 6.2.2)";
+  const char *name = full ? "coupler_sedimentation_1m" : "coupler_sedimentation";
+  char name_fit[64];
+  snprintf(name_fit, sizeof name_fit, "%s_fit", name);
   setvbuf(stdout, NULL, _IOLBF, 0);
   vr_report r;
-  vr_open(&r, "coupler_sedimentation");
+  vr_open(&r, name);
   double wall0 = vr_now();
   cp_sed_config cf = {0.025, H, 3e7, 2e-7, 100, GRANULA_COUPLE_SEQUENTIAL, GRANULA_POROSITY_OVERLAP, 2024};
   if (argc > 3) cf.interval = atoi(argv[3]);
@@ -46,15 +54,20 @@ int main(int argc, char **argv) {
   cp_sed s;
   if (cp_sed_make(&s, &cf)) return 2;
   const double e0 = s.e0, dtf = cf.dt * cf.interval;
+  char why_short[640] = "";
+  if (!full)
+    snprintf(why_short, sizeof why_short,
+             " Why the shorter prism preserves the physics: the normalised base excess (1-n)(rho_s-rho_f)/rho_f does "
+             "not depend on H; the phases last ~H/v_h (v_h the hindered settling velocity, unchanged: same grains, fluid "
+             "and porosity), so the histories map onto the thesis's by t v_h/H; the ~0.05 s acceleration to v_h is a "
+             "%.1fx larger part of the history than at 1 m, which lowers the measured peak below the analytic value (the "
+             "thesis's own peak is 0.94 of it; the 0.1 m prism gave 0.86).",
+             1.0 / H);
   vr_text(&r, EXP,
           "Run: prism 0.025 x 0.025 x %.2f m (thesis 1 m), %d grains (6000), %d x %d x %d cells of 5 mm (5 x 5 x 200), "
           "the thesis's PSD (D uniform in [1.8, 3.8] mm), initial porosity %.3f (0.89), contacts of Table 6-3 with "
           "K_n = %.3g N/m (3e7), K_s = 0.9 K_n, DEM step %.2g s (1e-7), interval %d (100), fluid step %.2g s (1e-5), "
-          "sequential, overlap porosity, seed %llu. Why the shorter prism preserves the physics: the normalised base "
-          "excess (1-n)(rho_s-rho_f)/rho_f does not depend on H; the phases last ~H/v_h (v_h the hindered settling "
-          "velocity, unchanged: same grains, fluid and porosity), so the histories map onto the thesis's by t v_h/H; "
-          "the ~0.05 s acceleration to v_h is a %.1fx larger part of the history than at 1 m, which lowers the measured "
-          "peak below the analytic value (the thesis's own peak is 0.94 of it; the 0.1 m prism gave 0.86). Why the "
+          "sequential, overlap porosity, seed %llu.%s Why the "
           "doubled DEM step: with these contacts sqrt(m_min/K_n) = %.3g s for the smallest grain (Eq. 4.1; ERRATA 9), "
           "the step is lambda = %.2f of it (thesis 0.19); the velocity-Verlet stability limits of a pair of the "
           "smallest grains are %.3g s for the tangential spring acting with both grains' rotation (the most "
@@ -63,13 +76,13 @@ int main(int argc, char **argv) {
           "undamped collisions at up to 1 m/s (its Fig. 4-2; docs/experiments.md: granula's energy drift there is "
           "1.3e-2 at 2e-7 s after 10 ms); here the impacts are at ~v_h = 0.2 m/s into water, and "
           "coupler_sed_timestep runs the 0.1 m prism at both steps: no result changes beyond the run-to-run scatter.",
-          H, s.n, s.ncell[0], s.ncell[1], s.ncell[2], s.n0, cf.kn, cf.dt, cf.interval, dtf, cf.seed, 1.0 / H, tq, lam, dt_tan,
-          dt_norm, cf.dt / dt_tan, cf.dt / dt_norm, tcoll, tcoll / cf.dt);
+          H, s.n, s.ncell[0], s.ncell[1], s.ncell[2], s.n0, cf.kn, cf.dt, cf.interval, dtf, cf.seed, why_short, tq, lam,
+          dt_tan, dt_norm, cf.dt / dt_tan, cf.dt / dt_norm, tcoll, tcoll / cf.dt);
   cp_sed_layers L0, L1;
   if (cp_sed_layers_measure(&s, &L0)) return 2;
 
   char path[512];
-  FILE *csv = fopen(vr_csv_path(path, sizeof path, "coupler_sedimentation"), "w");
+  FILE *csv = fopen(vr_csv_path(path, sizeof path, name), "w");
   if (csv) fprintf(csv, "# t_s excess_floor excess_cell floor_contact total vz_settling n_settling ek ep dissipated e0=%.5f\n", e0);
   printf("batch sedimentation: H = %.3f m, %d grains, n0 = %.4f, analytic excess %.4f, dt %.3g s (lambda %.3f)\n", H, s.n,
          s.n0, e0, cf.dt, lam);
@@ -204,12 +217,12 @@ int main(int argc, char **argv) {
            "one core, under nice on the shared 2-core machine",
            wall_s, last ? last->t : 0, steps, s.n, tm[0], tm[1], tm[2]);
   vr_row(&r, EXP, "cost per particle-step (wall, all included)", o, "—", "—", "—", wall_s, VR_INFO, note);
-  FILE *fit = fopen(vr_csv_path(path, sizeof path, "coupler_sedimentation_fit"), "w");
+  FILE *fit = fopen(vr_csv_path(path, sizeof path, name_fit), "w");
   if (fit) {
     fprintf(fit, "# t_s fitted_excess analytic\n0 %.5f %.5f\n%.5f %.5f %.5f\n", icpt, e0, rows[ix].t, icpt + slope * rows[ix].t, e0);
     fclose(fit);
   }
-  vr_plot(&r, EXP, "coupler_sedimentation",
+  vr_plot(&r, EXP, name,
           "Base excess pore pressure, floor contact stress and their sum (total base stress, Eq. 6.24) over rho_f g H, "
           "against time (2.5 ms averages); the analytic excess and the fitted dissipation line");
   printf("wall %.0f s (DEM %.1f, fluid %.1f, coupling %.1f)\n", wall_s, tm[0], tm[1], tm[2]);
