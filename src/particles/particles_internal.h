@@ -185,7 +185,7 @@ struct granula_particles {
 
   /* ghosts */
   int64_t *ghost_src;  /* local slot of the source, per ghost (cap ghost) */
-  double *ghost_shift; /* 3 per ghost */
+  double *ghost_shift; /* 4 per ghost (the 4th is 0: x + shift in one 4-wide add) */
   int64_t cap_ghost, cap_ghost_shift;
 
   /* rank (ascending id) bookkeeping */

@@ -23,14 +23,15 @@ static int ghost_import(granula_particles *ps, const gr_ghost_rec *rec, int64_t 
       (want > ps->cap_ghost && granula__grow(ps->ctx, (void **)&ps->ghost_src, &ps->cap_ghost, room, sizeof(int64_t))))
     return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for %lld ghost particles", fn, (long long)(ps->nghost + n));
   if (want > ps->cap_ghost_shift &&
-      granula__grow(ps->ctx, (void **)&ps->ghost_shift, &ps->cap_ghost_shift, room, 3 * sizeof(double)))
+      granula__grow(ps->ctx, (void **)&ps->ghost_shift, &ps->cap_ghost_shift, room, 4 * sizeof(double)))
     return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for ghost shifts", fn);
   int c = ps->cur;
   for (int64_t k = 0; k < n; k++) {
     int64_t g = base + k, s = rec[k].src;
     int64_t gi = ps->nghost + k;
     ps->ghost_src[gi] = s;
-    for (int d = 0; d < 3; d++) ps->ghost_shift[3 * gi + d] = rec[k].shift[d];
+    for (int d = 0; d < 3; d++) ps->ghost_shift[4 * gi + d] = rec[k].shift[d];
+    ps->ghost_shift[4 * gi + 3] = 0.0; /* the radius lane: r + 0 = r */
     for (int b = 0; b < 2; b++) {
       for (int d = 0; d < 3; d++) {
         ps->x[b][4 * g + d] = ps->x[c][4 * s + d] + rec[k].shift[d];
@@ -79,7 +80,7 @@ int granula__periodic_ghosts(granula_particles *ps, const char *fn) {
     for (int64_t s = 0; s < nitems; s++) {
       double p = x[4 * s + d];
       int64_t src = s < ps->nlocal ? s : ps->ghost_src[s - ps->nlocal];
-      const double *base = s < ps->nlocal ? NULL : ps->ghost_shift + 3 * (s - ps->nlocal);
+      const double *base = s < ps->nlocal ? NULL : ps->ghost_shift + 4 * (s - ps->nlocal);
       for (int side = 0; side < 2; side++) {
         int hit = side == 0 ? (p - ps->lo[d] < cut) : (ps->hi[d] - p < cut);
         if (!hit) continue;
@@ -112,21 +113,26 @@ void granula__ghost_forward_range(granula_particles *ps, double *restrict x, dou
   for (int64_t k = 0; k < ng; k++) {
     const int64_t g = n0 + k, s = src[k];
     if (!all && (s < b || s >= e)) continue;
-    x[4 * g + 0] = x[4 * s + 0] + sh[3 * k + 0];
-    x[4 * g + 1] = x[4 * s + 1] + sh[3 * k + 1];
-    x[4 * g + 2] = x[4 * s + 2] + sh[3 * k + 2];
-    x[4 * g + 3] = x[4 * s + 3]; /* the spare buffer has no radii of its own */
-    v[3 * g + 0] = v[3 * s + 0];
-    v[3 * g + 1] = v[3 * s + 1];
-    v[3 * g + 2] = v[3 * s + 2];
-    w[3 * g + 0] = w[3 * s + 0];
-    w[3 * g + 1] = w[3 * s + 1];
-    w[3 * g + 2] = w[3 * s + 2];
+    /* the position plus the shift, and the radius (the spare buffer has none of its own) plus
+     * the shift's zero fourth lane: one 4-wide add */
+#if defined(__GNUC__)
+    typedef double gr_x4 __attribute__((vector_size(4 * sizeof(double))));
+    gr_x4 xg, sg;
+    memcpy(&xg, x + 4 * s, sizeof xg); /* (loaded first: x[g] and x[s] are the same array) */
+    memcpy(&sg, sh + 4 * k, sizeof sg);
+    xg += sg;
+    memcpy(x + 4 * g, &xg, sizeof xg);
+#else
+    double xg[4];
+    memcpy(xg, x + 4 * s, sizeof xg);
+    for (int d = 0; d < 4; d++) xg[d] += sh[4 * k + d];
+    memcpy(x + 4 * g, xg, sizeof xg);
+#endif
+    memcpy(v + 3 * g, v + 3 * s, 3 * sizeof *v);
+    memcpy(w + 3 * g, w + 3 * s, 3 * sizeof *w);
     if (vp) {
-      for (int d = 0; d < 3; d++) {
-        vp[3 * g + d] = vp[3 * s + d];
-        wp[3 * g + d] = wp[3 * s + d];
-      }
+      memcpy(vp + 3 * g, vp + 3 * s, 3 * sizeof *vp);
+      memcpy(wp + 3 * g, wp + 3 * s, 3 * sizeof *wp);
     }
   }
 }
