@@ -772,11 +772,9 @@ GR_INLINE void gr_pairs_range(granula_particles *ps, int64_t begin, int64_t end,
   (void)wj, (void)wtin, (void)wtout, (void)whsin, (void)whsout, (void)whrin, (void)whrout, (void)wre, (void)walls,
       (void)whdin, (void)whdout;
   const int32_t *restrict pown = ps->pown;
-  _Alignas(64) gr_batch B;
-  /* lanes past a batch's end compute on stale entries of earlier batches
-   * (finite) or on this benign start: unit distance, unit mass sum */
-  memset(&B, 0, sizeof B);
-  for (int t = 0; t < GR_LB; t++) B.dx[t] = B.ri[t] = B.rj[t] = B.msum[t] = 1.0;
+  /* the worker's batch, kept across calls: lanes past a batch's end compute on stale entries of
+   * earlier batches (finite) or on its benign start (granula__batches_ensure) */
+  gr_batch *restrict B = wk->batch;
   int64_t ib = begin;
   while (ib < end) {
     int64_t ie = ib + 1;
@@ -803,7 +801,7 @@ GR_INLINE void gr_pairs_range(granula_particles *ps, int64_t begin, int64_t end,
       if (LAW == GR_LAW_HERTZ && k0 != kb && ((k0 - kb) & 63) == 0) {
         /* a row longer than 64 pairs: the Hertz-Mindlin dissipation sums
          * the openings and the contacts of each 64 pairs in turn */
-        gr_batch_flush(&B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, pt, LAW, ROLL, DAMP, UNI, EN);
+        gr_batch_flush(B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, pt, LAW, ROLL, DAMP, UNI, EN);
         nb = 0;
       }
       const int cnt = ke - k0 < GR_FW ? (int)(ke - k0) : GR_FW;
@@ -835,16 +833,16 @@ GR_INLINE void gr_pairs_range(granula_particles *ps, int64_t begin, int64_t end,
       for (unsigned m = touch; m; m &= m - 1) {
         const int l = GR_FW == 4 ? GR_CTZ(m) : 0;
         if (nb == GR_LB) {
-          gr_batch_flush(&B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, pt, LAW, ROLL, DAMP, UNI, EN);
+          gr_batch_flush(B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, pt, LAW, ROLL, DAMP, UNI, EN);
           nb = 0;
         }
         const int64_t k = k0 + l, i = pown[k], j = pj[k];
-        gr_batch_append(&B, nb, k, i, j, g.dx[l], g.dy[l], g.dz[l], g.ri[l], g.rj[l], v, w, vp, wp, minv, tin, hsin,
+        gr_batch_append(B, nb, k, i, j, g.dx[l], g.dy[l], g.dz[l], g.ri[l], g.rj[l], v, w, vp, wp, minv, tin, hsin,
                         hrin, hdin, UNI ? pt : pt + (int64_t)mat[i] * nm + mat[j], LAW, ROLL, DAMP, UNI);
         nb++;
       }
     }
-    gr_batch_flush(&B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, pt, LAW, ROLL, DAMP, UNI, EN);
+    gr_batch_flush(B, nb, dt, wk, own, hsout, hrout, hdout, re, rfl, rpos, pt, LAW, ROLL, DAMP, UNI, EN);
     if (wf[ib] != wf[ie]) /* some owner of the block has a wall in reach */
       for (int64_t s = ib; s < ie; s++)
         if (wf[s] != wf[s + 1]) gr_walls(ps, s, wk, LAW, ROLL, DAMP, EN);

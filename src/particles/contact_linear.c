@@ -25,6 +25,28 @@
 /* The kernels: the batched engine of contact_common.h with the linear law. */
 GR_DEFINE_KERNELS(GR_LAW_LINEAR, granula__linear_kernel)
 
+/* (here because the batch's layout is contact_common.h's; both laws use it) */
+int granula__batches_ensure(granula_particles *ps, int n, const char *fn) {
+  for (int i = 0; i < n && i < GR_MAXWORKERS; i++) {
+    if (ps->workers[i].batch) continue;
+    gr_batch *B = granula__malloc_aligned(ps->ctx, sizeof *B);
+    if (!B) return granula__error(ps->ctx, GRANULA_E_NOMEM, "%s: out of memory for the contact batch (%zu bytes)", fn, sizeof *B);
+    /* lanes past a batch's end compute on stale entries of earlier batches (finite) or on this
+     * benign start: unit distance, unit mass sum */
+    memset(B, 0, sizeof *B);
+    for (int t = 0; t < GR_LB; t++) B->dx[t] = B->ri[t] = B->rj[t] = B->msum[t] = 1.0;
+    ps->workers[i].batch = B;
+  }
+  return GRANULA_OK;
+}
+
+void granula__batches_free(granula_particles *ps) {
+  for (int i = 0; i < GR_MAXWORKERS; i++) {
+    granula__free_aligned(ps->ctx, ps->workers[i].batch);
+    ps->workers[i].batch = NULL;
+  }
+}
+
 int granula_particles_set_energy_tracking(granula_particles *ps, int on) {
   if (!ps) return GRANULA_E_INVALID;
   if (on != 0 && on != 1)

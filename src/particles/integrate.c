@@ -778,6 +778,7 @@ int granula__prepare(granula_particles *ps, const char *fn, int check, int conta
   if (ps->ntasks != nthreads_capped(ps->ctx)) granula__partition(ps);
   if (!ps->has_fluid) ps->fluid_mode = 0;
   else if (!ps->drag_valid || ps->drag_dt != ps->dt) drag_update(ps);
+  if (granula__batches_ensure(ps, nthreads_capped(ps->ctx), fn)) return GRANULA_E_NOMEM;
   if (!ps->forces_valid || (contacts && !ps->contacts_valid)) {
     double t0 = granula__now();
     setup_forces(ps, !ps->forces_valid);

@@ -272,6 +272,7 @@ int granula_particles_destroy(granula_particles *ps) {
   granula__free(ctx, ps->pair);
   granula__free(ctx, ps->ghost_src);
   granula__free(ctx, ps->ghost_shift);
+  granula__batches_free(ps);
   granula__free(ctx, ps->slot_of_id);
   granula__free(ctx, ps->pfirst);
   granula__free(ctx, ps->pj);

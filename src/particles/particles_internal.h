@@ -76,8 +76,11 @@ typedef struct {
   int64_t bad_x;         /* drift: first slot of the range with a non-finite position, -1 if none */
   double nmaxdisp2;      /* the same two for the next step's drift fused into this step's kick */
   int64_t nbad_x;
+  void *batch;           /* the contact kernel's pair batch (gr_batch, 64-byte aligned; NULL until
+                            granula__batches_ensure), kept across steps */
   char pad[64];
 } gr_worker;
+
 
 /* A carried contact history (keyed by ids), used across rebuilds. */
 typedef struct {
@@ -258,6 +261,12 @@ int granula__particles_use(granula_particles *ps, int delta);
 void granula__ps_set_mass(granula_particles *ps, int64_t s);
 int granula__ps_grow_local(granula_particles *ps, int64_t need);
 int granula__ps_grow_all(granula_particles *ps, int64_t need);
+/* The contact kernel's pair batch of workers 0 .. n-1 (contact_linear.c): allocated once and
+ * set to finite values, kept across steps (the lanes past a batch's end read stale entries);
+ * GRANULA_E_NOMEM with a message naming fn; nothing else changes.  Freed by
+ * granula__batches_free. */
+int granula__batches_ensure(granula_particles *ps, int n, const char *fn);
+void granula__batches_free(granula_particles *ps);
 int granula__grow(granula_ctx *ctx, void **p, int64_t *cap, int64_t need, size_t elsize);
 int granula__ps_commit(granula_particles *ps, const char *fn);
 /* The fluid force F_ext + c (u - v) of slot s at the end of the last step. */
