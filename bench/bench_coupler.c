@@ -12,37 +12,16 @@
  * One thread per context (concurrent mode requires it).  The machine is shared and has 2
  * cores: each number is the best of `reps` runs.
  * Usage: bench_coupler [reps=3] [dem_steps=2000] [parts=123] (digits: which parts run) */
-#include "granula.h"
+#include "bench_util.h"
 
 #include <math.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <time.h>
 
 #define PI 3.14159265358979323846
-
-static double now(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return t.tv_sec + 1e-9 * t.tv_nsec;
-}
 
 static double urand(unsigned long long *s) {
   *s = *s * 6364136223846793005ULL + 1442695040888963407ULL;
   return (double)(*s >> 11) * (1.0 / 9007199254740992.0);
 }
-
-#define CHECK(ctx, call)                                                        \
-  do {                                                                          \
-    int st_ = (call);                                                           \
-    if (st_) {                                                                  \
-      char m_[512];                                                             \
-      granula_ctx_last_error(ctx, m_, sizeof m_);                               \
-      fprintf(stderr, "%s failed: %s (%s)\n", #call, granula_status_name(st_), m_); \
-      exit(1);                                                                  \
-    }                                                                           \
-  } while (0)
 
 enum { NSED = 6000 };
 static double sed_pos[3 * NSED], sed_rad[NSED];
@@ -137,9 +116,9 @@ static double run_dem(int drag, int energy, long dem_steps, int reps) {
       CHECK(sc.ctx, granula_particles_set(sc.ps, GRANULA_P_EXTERNAL_FORCE, 0, NSED, uu));
     }
     CHECK(sc.ctx, granula_particles_step(sc.ps, 100));
-    double t0 = now();
+    double t0 = bench_now();
     CHECK(sc.ctx, granula_particles_step(sc.ps, dem_steps));
-    best = fmin(best, (now() - t0) / ((double)NSED * (double)dem_steps) * 1e9);
+    best = fmin(best, (bench_now() - t0) / ((double)NSED * (double)dem_steps) * 1e9);
     scene_free(&sc);
   }
   return best;
@@ -159,10 +138,10 @@ static double run_sed(int with_fluid, int interval, int mode, int method, int en
     } else {
       CHECK(sc.ctx, granula_particles_step(sc.ps, interval));
     }
-    double t0 = now();
+    double t0 = bench_now();
     if (with_fluid) CHECK(sc.ctx, granula_coupler_step(sc.c, dem_steps / interval));
     else CHECK(sc.ctx, granula_particles_step(sc.ps, dem_steps));
-    double t = now() - t0;
+    double t = bench_now() - t0;
     double ns = t / ((double)NSED * (double)(dem_steps / interval * interval)) * 1e9;
     if (ns < best && with_fluid) {
       double tm[3];
@@ -204,9 +183,9 @@ static double settle(int interval, int mode, int method, double *secs) {
   CHECK(ctx, granula_coupler_set_substeps(c, interval));
   CHECK(ctx, granula_coupler_set_mode(c, mode));
   CHECK(ctx, granula_coupler_set_porosity(c, method, 0, 0.05));
-  double t0 = now();
+  double t0 = bench_now();
   CHECK(ctx, granula_coupler_step(c, 20000 / interval)); /* 0.2 s */
-  *secs = now() - t0;
+  *secs = bench_now() - t0;
   double v[3], u[3];
   CHECK(ctx, granula_particles_get(ps, GRANULA_P_VELOCITY, 0, 1, v));
   CHECK(ctx, granula_particles_get(ps, GRANULA_P_DRAG_VELOCITY, 0, 1, u));
@@ -232,9 +211,9 @@ int main(int argc, char **argv) {
     sed_scene(&sc, 1, 1);
     CHECK(sc.ctx, granula_coupler_set_porosity(sc.c, method, 0, 0.05));
     for (int r = 0; r < reps; r++) {
-      double t0 = now();
+      double t0 = bench_now();
       for (int k = 0; k < 20; k++) CHECK(sc.ctx, granula_coupler_update(sc.c));
-      best = fmin(best, (now() - t0) / (20.0 * NSED) * 1e9);
+      best = fmin(best, (bench_now() - t0) / (20.0 * NSED) * 1e9);
     }
     printf("  coupler_update (read state, %s porosity, gather, forces): %.0f ns per particle\n",
            method == 1 ? "centroid" : "overlap", best);

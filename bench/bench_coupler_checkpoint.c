@@ -7,57 +7,7 @@
  * on a fresh particle system and grid (best of `reps`: the machine is shared
  * and has 2 cores), and the time of one exchange for comparison.
  * Usage: bench_coupler_checkpoint [reps=5] */
-#include "granula.h"
-
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <time.h>
-
-static double now(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-#define CHECK(ctx, call)                                                                  \
-  do {                                                                                    \
-    int st_ = (call);                                                                     \
-    if (st_) {                                                                            \
-      char m_[512];                                                                       \
-      granula_ctx_last_error(ctx, m_, sizeof m_);                                         \
-      fprintf(stderr, "%s failed: %s (%s)\n", #call, granula_status_name(st_), m_);       \
-      exit(1);                                                                            \
-    }                                                                                     \
-  } while (0)
-
-typedef struct {
-  unsigned char *d;
-  size_t n, cap, pos;
-} mem;
-
-static int wr(void *user, const void *p, size_t n) {
-  mem *m = user;
-  if (m->n + n > m->cap) {
-    size_t c = m->cap ? 2 * m->cap : 1 << 20;
-    while (c < m->n + n) c *= 2;
-    unsigned char *q = realloc(m->d, c);
-    if (!q) return 1;
-    m->d = q;
-    m->cap = c;
-  }
-  memcpy(m->d + m->n, p, n);
-  m->n += n;
-  return 0;
-}
-
-static size_t rd(void *user, void *buf, size_t n) {
-  mem *m = user;
-  size_t k = m->n - m->pos < n ? m->n - m->pos : n;
-  memcpy(buf, m->d + m->pos, k);
-  m->pos += k;
-  return k;
-}
+#include "bench_util.h"
 
 enum { NP = 6000 };
 static const int64_t NC[3] = {5, 5, 200};
@@ -109,17 +59,17 @@ int main(int argc, char **argv) {
   CHECK(ctx, granula_coupler_set_substeps(c, 50));
   CHECK(ctx, granula_coupler_set_mode(c, GRANULA_COUPLE_CONCURRENT));
   CHECK(ctx, granula_coupler_step(c, 2));
-  double t0 = now();
+  double t0 = bench_now();
   CHECK(ctx, granula_coupler_step(c, 1));
-  double t_exch = now() - t0;
+  double t_exch = bench_now() - t0;
 
-  mem s = {0};
+  bench_mem s = {0};
   double best_save = 1e30, best_load = 1e30;
   for (int r = 0; r < reps; r++) {
     s.n = 0;
-    t0 = now();
-    CHECK(ctx, granula_coupler_save(c, wr, &s));
-    double t = now() - t0;
+    t0 = bench_now();
+    CHECK(ctx, granula_coupler_save(c, bench_mem_write, &s));
+    double t = bench_now() - t0;
     if (t < best_save) best_save = t;
   }
   for (int r = 0; r < reps; r++) {
@@ -128,9 +78,9 @@ int main(int argc, char **argv) {
     granula_coupler *c2;
     trio(ctx, &ps2, &g2, &c2);
     s.pos = 0;
-    t0 = now();
-    CHECK(ctx, granula_coupler_load(c2, rd, &s));
-    double t = now() - t0;
+    t0 = bench_now();
+    CHECK(ctx, granula_coupler_load(c2, bench_mem_read, &s));
+    double t = bench_now() - t0;
     if (t < best_load) best_load = t;
     granula_coupler_destroy(c2);
     granula_grid_destroy(g2);

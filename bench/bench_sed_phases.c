@@ -24,96 +24,57 @@
  * both CPU slots held (`/work/bin/cpurun --both`).
  * Usage: bench_sed_phases [H = 0.1 m] [t_end = 0.7 s] [probes = 8] [steps = 2000] [reps = 2] */
 #include "tests/validate/coupler_common.h"
-
-#include <time.h>
-
-typedef struct {
-  unsigned char *p;
-  size_t n, cap, off;
-} membuf;
-
-static int mb_write(void *user, const void *data, size_t n) {
-  membuf *b = user;
-  if (b->n + n > b->cap) {
-    size_t cap = b->cap ? b->cap : 1 << 20;
-    while (cap < b->n + n) cap *= 2;
-    unsigned char *q = realloc(b->p, cap);
-    if (!q) return 1;
-    b->p = q, b->cap = cap;
-  }
-  memcpy(b->p + b->n, data, n);
-  b->n += n;
-  return 0;
-}
-
-static size_t mb_read(void *user, void *buf, size_t n) {
-  membuf *b = user;
-  if (n > b->n - b->off) n = b->n - b->off;
-  memcpy(buf, b->p + b->off, n);
-  b->off += n;
-  return n;
-}
-
-#define TRY(ctx, call)                                                                       \
-  do {                                                                                       \
-    int st_ = (call);                                                                        \
-    if (st_) {                                                                               \
-      char m_[512];                                                                          \
-      granula_ctx_last_error(ctx, m_, sizeof m_);                                            \
-      fprintf(stderr, "%s failed: %s (%s)\n", #call, granula_status_name(st_), m_);          \
-      exit(1);                                                                               \
-    }                                                                                        \
-  } while (0)
+#include "bench_util.h"
 
 enum { T_DEM, T_DRAG, T_SEQ, T_CONC, NTWIN };
 static const char *twin_name[NTWIN] = {"DEM", "DEM+drag", "seq", "conc"};
 
 /* ns per particle-step of `steps` steps of one twin from the checkpoints: pck (particles alone)
  * or cck (the coupled system) */
-static double twin(const cp_sed *s, int kind, int energy, membuf *pck, membuf *cck, long steps) {
+static double twin(const cp_sed *s, int kind, int energy, bench_mem *pck, bench_mem *cck, long steps) {
   granula_ctx *ctx;
-  TRY(NULL, granula_ctx_create(NULL, NULL, &ctx));
+  CHECK(NULL, granula_ctx_create(NULL, NULL, &ctx));
   granula_particles *ps;
   granula_grid *g = NULL;
   granula_coupler *c = NULL;
-  TRY(ctx, granula_particles_create(ctx, &ps));
+  CHECK(ctx, granula_particles_create(ctx, &ps));
   if (kind == T_DEM || kind == T_DRAG) {
-    pck->off = 0;
-    TRY(ctx, granula_particles_load(ps, mb_read, pck));
+    pck->pos = 0;
+    CHECK(ctx, granula_particles_load(ps, bench_mem_read, pck));
     if (kind == T_DEM) {
       int64_t n;
-      TRY(ctx, granula_particles_count(ps, &n));
+      CHECK(ctx, granula_particles_count(ps, &n));
       double *z = calloc((size_t)(3 * n), sizeof *z);
       if (!z) exit(1);
-      TRY(ctx, granula_particles_set(ps, GRANULA_P_DRAG_COEFF, 0, n, z));
-      TRY(ctx, granula_particles_set(ps, GRANULA_P_DRAG_VELOCITY, 0, n, z));
-      TRY(ctx, granula_particles_set(ps, GRANULA_P_EXTERNAL_FORCE, 0, n, z));
+      CHECK(ctx, granula_particles_set(ps, GRANULA_P_DRAG_COEFF, 0, n, z));
+      CHECK(ctx, granula_particles_set(ps, GRANULA_P_DRAG_VELOCITY, 0, n, z));
+      CHECK(ctx, granula_particles_set(ps, GRANULA_P_EXTERNAL_FORCE, 0, n, z));
       free(z);
     }
   } else {
     const double lo[3] = {0, 0, 0}, hi[3] = {s->W, s->W, s->H};
     const int64_t nc[3] = {s->ncell[0], s->ncell[1], s->ncell[2]};
-    TRY(ctx, granula_grid_create(ctx, nc, lo, hi, &g));
-    TRY(ctx, granula_coupler_create(ctx, ps, g, &c));
-    cck->off = 0;
-    TRY(ctx, granula_coupler_load(c, mb_read, cck));
-    TRY(ctx, granula_coupler_set_mode(c, kind == T_CONC ? GRANULA_COUPLE_CONCURRENT : GRANULA_COUPLE_SEQUENTIAL));
+    CHECK(ctx, granula_grid_create(ctx, nc, lo, hi, &g));
+    CHECK(ctx, granula_coupler_create(ctx, ps, g, &c));
+    cck->pos = 0;
+    CHECK(ctx, granula_coupler_load(c, bench_mem_read, cck));
+    CHECK(ctx, granula_coupler_set_mode(c, kind == T_CONC ? GRANULA_COUPLE_CONCURRENT : GRANULA_COUPLE_SEQUENTIAL));
   }
-  TRY(ctx, granula_particles_set_energy_tracking(ps, energy));
+  CHECK(ctx, granula_particles_set_energy_tracking(ps, energy));
   /* warm-up, not timed: one exchange (the neighbour lists and contact rows, derived state that a
    * checkpoint does not hold, are rebuilt in the first step; the fluid thread starts) */
   if (c)
-    TRY(ctx, granula_coupler_step(c, 1));
+    CHECK(ctx, granula_coupler_step(c, 1));
   else
-    TRY(ctx, granula_particles_step(ps, 100));
+    CHECK(ctx, granula_particles_step(ps, 100));
   const double t0 = cp_now();
   if (c)
-    TRY(ctx, granula_coupler_step(c, steps / 100));
+    CHECK(ctx, granula_coupler_step(c, steps / 100));
   else
-    TRY(ctx, granula_particles_step(ps, steps));
+    CHECK(ctx, granula_particles_step(ps, steps));
   const double t = cp_now() - t0;
   int64_t n;
-  TRY(ctx, granula_particles_count(ps, &n));
+  CHECK(ctx, granula_particles_count(ps, &n));
   granula_coupler_destroy(c);
   granula_grid_destroy(g);
   granula_particles_destroy(ps);
@@ -146,22 +107,22 @@ int main(int argc, char **argv) {
   double sum[2][NTWIN] = {{0}};
   const double w0 = cp_now();
   for (int k = 0; k < probes; k++) {
-    if (k > 0) TRY(s.ctx, granula_coupler_step(s.c, per));
-    membuf pck = {0}, cck = {0};
-    TRY(s.ctx, granula_particles_save(s.ps, mb_write, &pck)); /* (allowed while a coupler uses ps) */
-    TRY(s.ctx, granula_coupler_save(s.c, mb_write, &cck));
+    if (k > 0) CHECK(s.ctx, granula_coupler_step(s.c, per));
+    bench_mem pck = {0}, cck = {0};
+    CHECK(s.ctx, granula_particles_save(s.ps, bench_mem_write, &pck)); /* (allowed while a coupler uses ps) */
+    CHECK(s.ctx, granula_coupler_save(s.c, bench_mem_write, &cck));
     double t, co;
     cp_sed_sample m;
-    TRY(s.ctx, granula_particles_measure(s.ps, GRANULA_M_TIME, &t));
-    TRY(s.ctx, granula_particles_measure(s.ps, GRANULA_M_COORDINATION, &co));
-    TRY(s.ctx, cp_sed_measure_particles(&s, &m));
+    CHECK(s.ctx, granula_particles_measure(s.ps, GRANULA_M_TIME, &t));
+    CHECK(s.ctx, granula_particles_measure(s.ps, GRANULA_M_COORDINATION, &co));
+    CHECK(s.ctx, cp_sed_measure_particles(&s, &m));
     double best[2][NTWIN];
     for (int e = 0; e < 2; e++)
       for (int q = 0; q < NTWIN; q++) best[e][q] = INFINITY;
     for (int r = 0; r < reps; r++) /* round-robin: a slow phase of the machine hits every twin */
       for (int e = 0; e < 2; e++)
         for (int q = 0; q < NTWIN; q++) best[e][q] = fmin(best[e][q], twin(&s, q, 1 - e, &pck, &cck, steps));
-    free(pck.p), free(cck.p);
+    free(pck.d), free(cck.d);
     for (int e = 0; e < 2; e++)
       for (int q = 0; q < NTWIN; q++) sum[e][q] += best[e][q];
     printf("  %5.3f  %8.0f  %5.2f |                               %5.1f  %8.1f  %5.1f  %5.1f |      %5.1f  %8.1f  "
