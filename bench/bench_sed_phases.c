@@ -7,7 +7,9 @@
  * cells, interval 100; a shorter prism, H = 0.1 m by default) and at `probes` instants evenly
  * spaced in time copies its state, through in-memory checkpoints, into twins that each run
  * `steps` DEM steps from exactly that state:
- *   DEM:      the particles alone, drag coefficient, drag velocity and external force zeroed;
+ *   DEM:      the particles alone, drag coefficient, drag velocity and external force zeroed,
+ *             under the buoyant weight (g (1 - rho_f/rho_s)), so that a deposit rests on the
+ *             contacts it has in the coupled run;
  *   DEM+drag: the particles alone with the fluid fields of the exchange (what the particle
  *             engine pays for the drag relaxation);
  *   seq, conc: the coupled system at interval 100, sequential and concurrent.
@@ -18,8 +20,7 @@
  *
  * A twin runs one exchange (100 steps, not timed: the neighbour lists are rebuilt), then `steps`
  * timed steps (2000 by default, 0.4 ms): its contacts are those of the main run's
- * state and change little in that time; the DEM twin feels no buoyancy, which changes the
- * contact forces of the deposit but not its contacts.
+ * state and change little in that time.
  * One thread per context.  The concurrent twin needs a free core for its fluid thread: run with
  * both CPU slots held (`/work/bin/cpurun --both`).
  * Usage: bench_sed_phases [H = 0.1 m] [t_end = 0.7 s] [probes = 8] [steps = 2000] [reps = 2] */
@@ -42,6 +43,11 @@ static double twin(const cp_sed *s, int kind, int energy, bench_mem *pck, bench_
     pck->pos = 0;
     CHECK(ctx, granula_particles_load(ps, bench_mem_read, pck));
     if (kind == T_DEM) {
+      /* the buoyant weight instead of the fluid: a deposit then rests on the same contacts as
+       * in the coupled run (with the full weight it would compact and ring, and the cost of
+       * that different motion would be counted as the coupling's) */
+      const double gb[3] = {0, 0, -9.81 * (1 - 1000.0 / 2650.0)};
+      CHECK(ctx, granula_particles_set_gravity(ps, gb));
       int64_t n;
       CHECK(ctx, granula_particles_count(ps, &n));
       double *z = calloc((size_t)(3 * n), sizeof *z);
