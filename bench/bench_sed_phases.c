@@ -19,11 +19,11 @@
  * count is constant), against the DEM alone at the same tracking setting.
  *
  * A twin runs one exchange (100 steps, not timed: the neighbour lists are rebuilt), then `steps`
- * timed steps (2000 by default, 0.4 ms): its contacts are those of the main run's
+ * timed steps (3000 by default, 0.6 ms): its contacts are those of the main run's
  * state and change little in that time.
  * One thread per context.  The concurrent twin needs a free core for its fluid thread: run with
  * both CPU slots held (`/work/bin/cpurun --both`).
- * Usage: bench_sed_phases [H = 0.1 m] [t_end = 0.7 s] [probes = 8] [steps = 2000] [reps = 2] */
+ * Usage: bench_sed_phases [H = 0.1 m] [t_end = 0.7 s] [probes = 8] [steps = 3000] [reps = 3] */
 #include "tests/validate/coupler_common.h"
 #include "bench_util.h"
 
@@ -91,8 +91,8 @@ static double twin(const cp_sed *s, int kind, int energy, bench_mem *pck, bench_
 int main(int argc, char **argv) {
   const double H = argc > 1 ? atof(argv[1]) : 0.1, t_end = argc > 2 ? atof(argv[2]) : 0.7;
   const int probes = argc > 3 ? atoi(argv[3]) : 8;
-  const long steps = argc > 4 ? atol(argv[4]) : 2000;
-  const int reps = argc > 5 ? atoi(argv[5]) : 2;
+  const long steps = argc > 4 ? atol(argv[4]) : 3000;
+  const int reps = argc > 5 ? atoi(argv[5]) : 3;
   if (!(H >= 0.05 && H <= 1.0) || !(t_end > 0) || probes < 1 || steps < 100 || reps < 1) {
     fprintf(stderr, "usage: bench_sed_phases [H 0.05..1 m] [t_end > 0 s] [probes >= 1] [steps >= 100] [reps >= 1]\n");
     return 2;
