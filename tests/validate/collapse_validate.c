@@ -23,6 +23,9 @@
  *            reproduce the thesis's eta = 0.1 angles (docs/scene-triaxial-repose.md
  *            section 4): does one factor 2 in eta also bring the runout to Lube?
  *                                                            -> collapse_calib.tsv
+ *   full     a = 10 at the thesis's own SD1 column width, L0 = 25 D10 ([S] = 250,
+ *            ~28000 grains), seed 1, at eta = 0.1 and 0.2; about 50 CPU min per run,
+ *            so only when named (not part of "all")   -> collapse_full.tsv
  * With GRANULA_COLLAPSE_CACHE=1 finished runs are kept and re-used
  * (collapse_common.h), so a part can be run in pieces under the CPU lock. */
 #define _POSIX_C_SOURCE 200809L
@@ -54,6 +57,10 @@ static const char *EXP_E = "Column collapse: eta and [eps] (Ch. 5.3.2, 5.3.4)";
 static const char *EXP_S = "Column collapse: model size ratio [S] at a = 2 (Ch. 5.3.3)";
 static const char *EXP_W = "Column collapse: convergence with the column width in grains (a = 3.3, 10)";
 static const char *EXP_C = "Column collapse: the series at eta = 0.2 (the triaxial calibration)";
+static const char *EXP_F = "Column collapse: a = 10 at the thesis's column width (SD1, L0 = 25 D10)";
+#ifndef FULL_L0
+#define FULL_L0 25.0 /* the thesis's SD1 width in D10 (-DFULL_L0=4 for a quick test of the part) */
+#endif
 #define CALIB_ETA 0.2
 
 static char *fmt(char *b, size_t n, const char *f, double v) {
@@ -98,6 +105,12 @@ static int part_on(const char *name) {
   for (const char *q = e; (q = strstr(q, name)); q += k)
     if ((q == e || q[-1] == ',') && (q[k] == 0 || q[k] == ',')) return 1;
   return 0;
+}
+
+/* a part that runs only when named in GRANULA_COLLAPSE_PARTS */
+static int part_named(const char *name) {
+  const char *e = getenv("GRANULA_COLLAPSE_PARTS");
+  return e && *e && strcmp(e, "all") && part_on(name);
 }
 
 static int env_int(const char *name, int def, int lo, int hi) {
@@ -647,6 +660,59 @@ static int part_scale(const size_t *J10, const int *n10, const size_t *J33, cons
   return vr_close(&R);
 }
 
+/* a = 10 at L0 = 25 D10, eta = 0.1 (the thesis's) and CALIB_ETA: jf[0], jf[1] */
+static int part_full(const size_t *jf) {
+  vr_report R;
+  vr_open(&R, "collapse_full");
+  char b1[240], b2[96], b3[96], note[600];
+  const cc_result *q0 = &Res[jf[0]], *q2 = &Res[jf[1]];
+  vr_text(&R, EXP_F,
+          "The a = 10 column at the width of the thesis's SD1 (Appendix C: L0 = 25 D10 = 0.05 m, H0 = 0.5 m, "
+          "[S] = 250), with this program's set-up otherwise (collapse_common.h: the 12.5 mm periodic slice instead of "
+          "30 mm, [eps] 10x SD1's, K_n scaled with the column), seed 1, at the thesis's eta = 0.1 and at eta = %.1f "
+          "(the triaxial calibration). The width study stops at 12 D10; at a = 10 its runout stays 26-35%% above "
+          "Lube et al. (2005) from 4 to 12 D10 at eta = 0.1, and the calibration series gives +10%% at eta = 0.2 on "
+          "the narrowest columns. This part asks whether either changes at the thesis's own width. %zu grains; "
+          "%.0f and %.0f CPU s (one thread each, run side by side).",
+          CALIB_ETA, q0->n_grains, q0->cpu, q2->cpu);
+  const cc_result *qs[2] = {q0, q2};
+  const double etas[2] = {0.1, CALIB_ETA};
+  for (int e = 0; e < 2; e++) {
+    const cc_result *q = qs[e];
+    double lr = cc_lube_runout(q->a), lh = cc_lube_height(q->a), err = (q->runout - lr) / lr;
+    char qn[128];
+    snprintf(qn, sizeof qn, "eta = %.1f: (L_f-L0)/L0 at a = %.2f, L0 = %.0f D10", etas[e], q->a, FULL_L0);
+    snprintf(b1, sizeof b1, "%.2f", q->runout);
+    snprintf(note, sizeof note, "[S] = %.0f, %zu grains, seed 1; Lube 1.9 a^(2/3), band 30%%; duration [T] %.2f (thesis: "
+             "about 2.5 for large a)", q->S, q->n_grains, q->T_stop);
+    vr_row(&R, EXP_F, qn, b1, "approx. Lube (T1)", fmt(b2, sizeof b2, "%.2f", lr), fmt(b3, sizeof b3, "%+.0f%%", 100 * err),
+           q->cpu, fabs(err) <= 0.30 ? VR_PASS : VR_FAIL, note);
+    snprintf(qn, sizeof qn, "eta = %.1f: H_f/L0 at a = %.2f, L0 = %.0f D10", etas[e], q->a, FULL_L0);
+    snprintf(b1, sizeof b1, "%.2f", q->height);
+    vr_row(&R, EXP_F, qn, b1, "approx. Lube", fmt(b2, sizeof b2, "%.2f", lh),
+           fmt(b3, sizeof b3, "%+.0f%%", 100 * (q->height - lh) / lh), 0, fabs(q->height - lh) / lh <= 0.25 ? VR_PASS : VR_FAIL,
+           "Lube a^0.4, band 25%; deposit surface from contact points");
+    snprintf(qn, sizeof qn, "eta = %.1f: E_k,rot / E_k at the kinetic-energy peak", etas[e]);
+    snprintf(b1, sizeof b1, "%.2f%%; max E_k,rot/E0 %.2f%%", 100 * q->rot_at_peak, 100 * q->rot_e0_max);
+    vr_row(&R, EXP_F, qn, b1, "< 0.5% of E_k (Fig. 5-22)", "—", "—", 0, q->rot_at_peak < 0.005 ? VR_PASS : VR_FAIL,
+           "the thesis's wording; band 0.5% of E_k at the peak");
+    snprintf(qn, sizeof qn, "eta = %.1f: failure-plane angle (Eq. 5.3)", etas[e]);
+    snprintf(b1, sizeof b1, "%.1f deg (%d slices)", q->failure_deg, q->failure_points);
+    const double rank = 45 + 31.3 / 2;
+    vr_row(&R, EXP_F, qn, b1, "approx. 61 deg", fmt(b2, sizeof b2, "45 + phi/2 = %.1f deg", rank),
+           fmt(b3, sizeof b3, "%+.1f deg", q->failure_deg - rank), 0,
+           q->failure_points >= 4 && fabs(q->failure_deg - rank) <= 5 ? VR_PASS : VR_FAIL,
+           "thesis definition ([T] = 0.07, |v| > 1% sqrt(g H0)); band 5 deg, as the series");
+  }
+  double e1 = cc_lube_runout_err(q0->runout, q0->a), e2 = cc_lube_runout_err(q2->runout, q2->a);
+  snprintf(b1, sizeof b1, "%+.0f%% at eta = %.1f, %+.0f%% at eta = 0.1", 100 * e2, CALIB_ETA, 100 * e1);
+  vr_row(&R, EXP_F, "runout error against Lube, eta = 0.2 vs 0.1", b1, "T1 matches Lube", "0", "—", 0,
+         fabs(e2) < fabs(e1) ? VR_PASS : VR_FAIL,
+         "pass if eta = 0.2 is closer to Lube than eta = 0.1: the factor-2 hypothesis of the calibration section at "
+         "the thesis's width");
+  return vr_close(&R);
+}
+
 int main(void) {
   double t0 = cc_now();
   const char *sc = getenv("GRANULA_COLLAPSE_SCALE");
@@ -654,12 +720,12 @@ int main(void) {
   if (!(shrink >= 0.3 && shrink <= 1.0)) shrink = 1.0;
   const int ns = env_int("GRANULA_COLLAPSE_SEEDS", 2, 1, NSEED_MAX), nss = env_int("GRANULA_COLLAPSE_SIZE_SEEDS", 3, 1, NSEED_MAX);
   const int ne = ns < 2 ? ns : 2;
-  const int do_calib = part_on("calib");
+  const int do_calib = part_on("calib"), do_full = part_named("full");
   const int do_series = part_on("series"), do_effects = part_on("effects"), do_size = part_on("size"), do_scale = part_on("scale");
   const char *sa = getenv("GRANULA_COLLAPSE_SCALE_A");
   const int do10 = !sa || !*sa || strstr(sa, "10") != NULL, do33 = !sa || !*sa || strstr(sa, "3.3") != NULL;
   static char energy[512], flux[512], fluxprof[512], fronts[NA][512], depa[NA][512];
-  size_t Jcal[NA * NSEED_MAX], Jser[NA * NSEED_MAX], J00[NSEED_MAX], J03[NSEED_MAX], Jsz[NSL * NSEED_MAX], J10[2 * NW10], J33[2 * NW33], je1 = 0, je10 = 0, jw10 = 0, je10x = 0;
+  size_t jfull[2] = {0, 0}, Jcal[NA * NSEED_MAX], Jser[NA * NSEED_MAX], J00[NSEED_MAX], J03[NSEED_MAX], Jsz[NSL * NSEED_MAX], J10[2 * NW10], J33[2 * NW33], je1 = 0, je10 = 0, jw10 = 0, je10x = 0;
   int n10[NW10], n33[NW33];
   /* the series: always built when the effects need its a = 3.3 runs */
   if (do_series || do_effects || do_calib)
@@ -734,6 +800,13 @@ int main(void) {
       }
     }
   }
+  if (do_full)
+    for (int e = 0; e < 2; e++) {
+      cc_params p = base_params(10.0, FULL_L0, 1);
+      p.detail = 1;
+      if (e) p.eta = CALIB_ETA;
+      jfull[e] = add_job(&p);
+    }
   /* biggest first, for the load balance of the pool */
   static size_t order[256];
   static double cost[256];
@@ -768,5 +841,6 @@ int main(void) {
   if (do_size) fails |= part_size(Jsz, nss);
   if (do_scale) fails |= part_scale(J10, n10, J33, n33, do10, do33, jw10, je10x);
   if (do_calib) fails |= part_calib(Jcal, Jser, ns, shrink);
+  if (do_full) fails |= part_full(jfull);
   return fails ? 1 : 0;
 }
