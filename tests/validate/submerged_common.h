@@ -129,6 +129,11 @@ typedef struct {
   /* the field averaged over each sample interval (as avg_*), at the bottom of the sample only (cells with grains):
    * the bottom cell row under the initial column (x < L0), and the two bottom rows anywhere; T of the minimum */
   double avgb_min, avgb2_min, avgb_minT, avgb2_minT;
+  /* relative speed of the free grains to the fluid at their centres, |v - u| over the terminal settling speed of
+   * the same grain alone in the fluid (sm_terminal), at the samples after release (fluid, alpha = 1 only; else 0):
+   * the largest over the samples of the 99th percentile over the grains, of the maximum, and of the fraction of
+   * grains above 0.5; T of the largest percentile; the terminal speed of a D10 grain (m/s) */
+  double slip_p99, slip_max, slip_frac, slip_p99T, slip_wt10;
 } sm_result;
 
 static inline double sm_now(void) {
@@ -256,6 +261,66 @@ static inline void sm_extremes(const double *f, const double *por, int64_t n, do
     if (*imax < 0 || f[c] > *mx) *mx = f[c], *imax = c;
     if (*imin < 0 || f[c] < *mn) *mn = f[c], *imin = c;
   }
+}
+
+/* Terminal settling speed wt of one sphere of diameter d alone in the fluid (porosity 1) under the coupler's
+ * default drag (GRANULA_DRAG_DIFELICE_THESIS with the Brown-Lawler C_d, Eq. 3.15): the root of the balance
+ * c(w) w = (rho_s - rho_f) g pi d^3 / 6 (the terminal velocity of thesis Eq. 6.20).  c(w) >= c(0) = 3 pi mu d,
+ * so the Stokes speed bounds the root from above; bisection to 1e-12 of it. */
+static inline int sm_terminal(double rho_s, double rho_f, double mu, double g, double d, double *wt) {
+  const double Wb = (rho_s - rho_f) * g * SM_PI * d * d * d / 6;
+  double lo = 0, hi = Wb / (3 * SM_PI * mu * d), c;
+  for (int it = 0; it < 60; it++) {
+    double w = 0.5 * (lo + hi);
+    int st = granula_drag_particle(NULL, GRANULA_DRAG_DIFELICE_THESIS, GRANULA_CD_BROWN_LAWLER, rho_f, mu, d, 1.0, w, &c);
+    if (st) return st;
+    if (c * w > Wb) hi = w;
+    else lo = w;
+  }
+  *wt = 0.5 * (lo + hi);
+  return 0;
+}
+
+static int sm_cmp_double(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return x < y ? -1 : x > y;
+}
+
+/* |v - u| / wt(d) over the free grains (u: GRANULA_P_DRAG_VELOCITY, the fluid velocity the coupler interpolated
+ * to the grain's centre): its 99th percentile, maximum and the fraction above 0.5 */
+static inline int sm_slip(granula_particles *ps, const sm_params *P, double *p99, double *mx, double *frac) {
+  int64_t n;
+  int st = granula_particles_count(ps, &n);
+  if (st) return st;
+  *p99 = *mx = *frac = 0;
+  if (n <= 0) return 0;
+  double *v = malloc(sizeof(double) * 3 * (size_t)n), *u = malloc(sizeof(double) * 3 * (size_t)n);
+  double *r = malloc(sizeof(double) * (size_t)n), *fx = malloc(sizeof(double) * (size_t)n);
+  double *q = malloc(sizeof(double) * (size_t)n);
+  st = GRANULA_E_NOMEM;
+  if (!v || !u || !r || !fx || !q) goto done;
+  if ((st = granula_particles_get(ps, GRANULA_P_VELOCITY, 0, n, v)) ||
+      (st = granula_particles_get(ps, GRANULA_P_DRAG_VELOCITY, 0, n, u)) ||
+      (st = granula_particles_get(ps, GRANULA_P_RADIUS, 0, n, r)) ||
+      (st = granula_particles_get(ps, GRANULA_P_FIXED, 0, n, fx)))
+    goto done;
+  int64_t m = 0, over = 0;
+  for (int64_t i = 0; i < n; i++) {
+    if (fx[i] != 0) continue;
+    double wt, dx = v[3 * i] - u[3 * i], dy = v[3 * i + 1] - u[3 * i + 1], dz = v[3 * i + 2] - u[3 * i + 2];
+    if ((st = sm_terminal(P->rho_s, P->rho_f, P->mu, P->g, 2 * r[i], &wt))) goto done;
+    q[m] = sqrt(dx * dx + dy * dy + dz * dz) / wt;
+    over += q[m] > 0.5;
+    m++;
+  }
+  if (m > 0) {
+    qsort(q, (size_t)m, sizeof *q, sm_cmp_double);
+    *p99 = q[(int64_t)floor(0.99 * (double)(m - 1))], *mx = q[m - 1], *frac = (double)over / (double)m;
+  }
+  st = 0;
+done:
+  free(v), free(u), free(r), free(fx), free(q);
+  return st;
 }
 
 static inline int sm_run(const sm_params *P, sm_result *R) {
@@ -465,8 +530,10 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
   R->p0 = (1 - R->n0) * (P->rho_s - rho_f) * G * H0;
   R->S = H0 / d10;
   R->eps_char = (1 - R->n0) * (P->rho_s - rho_f) * G * H0 * d10 / P->kn;
-  if (P->fluid)
+  if (P->fluid) {
     R->re_micro = sqrt(P->rho_f * G * (P->rho_s - P->rho_f) / 18) * pow(d10 / fmax(1.0, P->cg), 1.5) / P->mu;
+    if (P->cg <= 1) SM_TRY(sm_terminal(P->rho_s, P->rho_f, P->mu, G, d10, &R->slip_wt10));
+  }
   const double datum[3] = {0, 0, ztop};
   int64_t substeps = P->fluid ? P->substeps : 1;
 
@@ -645,6 +712,12 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
       ser_T[nser] = T, ser_mx[nser] = pm[GRANULA_PORE_MAX] / R->p0, ser_mn[nser] = pm[GRANULA_PORE_MIN] / R->p0,
       ser_u[nser++] = pb[GRANULA_PORE_MEAN] / R->p0;
     R->runout = (xf - L0) / L0, R->height = hf / L0, R->t_end = t - t0, R->T_end = T; /* so far (kept on failure) */
+    if (cp && P->cg <= 1 && sample > 0) { /* the grains' slip against the fluid (read only) */
+      double sp, sx, sf;
+      SM_TRY(sm_slip(ps, P, &sp, &sx, &sf));
+      if (sp > R->slip_p99) R->slip_p99 = sp, R->slip_p99T = T;
+      R->slip_max = fmax(R->slip_max, sx), R->slip_frac = fmax(R->slip_frac, sf);
+    }
     if (csv)
       fprintf(csv, "%.6g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.4g\n", t - t0,
               T, (xf - L0) / L0, hf / L0, ke, pb[GRANULA_PORE_MIN] / R->p0, pb[GRANULA_PORE_MAX] / R->p0,

@@ -54,6 +54,25 @@ static sm_params ss_params(int fluid, uint64_t seed, const char *csv, double a, 
 }
 
 /* the time- and space-resolved excess pore pressure rows of one submerged run */
+
+/* The grains' speed relative to the water against the terminal speed of each grain alone (thesis Fig. 7-17: in
+ * SS2 the relative speeds stay below half of the single-grain settling speed, which the thesis gives as the
+ * reason the small columns cannot build a large excess pore pressure, Ch. 7.5.3). */
+static void ss_slip_row(vr_report *r, const char *E, const sm_result *S) {
+  char a[160], n[600];
+  snprintf(a, sizeof a, "99th percentile %.2f (at T = %.1f), largest grain %.2f; up to %.1f%% of the grains above 0.5",
+           S->slip_p99, S->slip_p99T, S->slip_max, 100 * S->slip_frac);
+  snprintf(n, sizeof n,
+           "|v - u| of each free grain (u: the fluid velocity the coupler interpolates to its centre) over the terminal "
+           "speed of the same grain settling alone in the fluid (drag of Eqs. 3.13-3.15 as the coupler, the balance of "
+           "Eq. 6.20; %.3f m/s for a D10 grain at g = 981), at every 0.1 T sample after release; the 99th percentile over "
+           "the grains, its largest over the samples. Pass if <= 0.5: the thesis colours each of ~10^4 grains, so its "
+           "top 1%% cannot be read off the figure",
+           S->slip_wt10);
+  vr_row(r, E, "grain-fluid relative speed / single-grain terminal speed", a, "< 0.5 (Fig. 7-17)", "—", "—", S->wall,
+         S->slip_p99 <= 0.5 ? VR_PASS : VR_FAIL, n);
+}
+
 static void pressure_rows(vr_report *r, const char *E, const char *tag, const sm_result *S, const sm_params *P) {
   char q[160], a[128], n[256];
   snprintf(q, sizeof q, "%sexcess u_e/p0 max / min, every exchange, cells with grains", tag);
@@ -128,6 +147,7 @@ static void ss2_case(vr_report *rp, uint64_t seed) {
   snprintf(a, sizeof a, "%.2f (%.2f / %.2f)", hr, S.height, D.height);
   vr_row(rp, E, "deposit height submerged / dry, H_f/L0", a, "≈ 1 (Fig. 7-6)", "—", vr_relerr(e, sizeof e, hr, 1.0),
          D.wall + S.wall, fabs(hr - 1) <= 0.2 ? VR_PASS : VR_FAIL, "pass within 20% (deposit surface from contact points)");
+  ss_slip_row(rp, E, &S);
   double um = fmax(fabs(S.mass_max), fabs(S.mass_min));
   snprintf(a, sizeof a, "%+.3f / %+.3f", S.mass_max, S.mass_min);
   snprintf(b, sizeof b, "%.0fx", um / 0.04);
@@ -269,6 +289,7 @@ static int study_case(uint64_t seed) {
   snprintf(a, sizeof a, "%+.3f / %+.3f", S.inti_max, S.inti_min);
   vr_row(&r, E, "excess u_e/p0 max / min at the samples (0.1 T), interior cells", a, "≤ 0.04", "—", "—", S.wall, VR_INFO, "");
   pressure_rows(&r, E, "", &S, &P);
+  ss_slip_row(&r, E, &S);
   snprintf(a, sizeof a, "%.2f / %.2f", S.runout, S.height);
   vr_row(&r, E, "submerged runout / height", a, "—", "—", "—", S.wall, VR_INFO, "");
   printf("study %s: samples [%+.3f, %+.3f] interior-samples [%+.3f, %+.3f] exch [%+.3f, %+.3f] (max T %.2f x %.2f z %.2f "
