@@ -35,8 +35,8 @@
  * fluid step of 2 DEM steps (thesis: 1e-3 s = 100 DEM steps), slice 11.4 m
  * instead of 30 m.  g = 9.81, mu = 0.1 Pa s, rho_s = 2650, rho_f = 1000.
  *
- * Size: L0 = 50 m is the validated column (~3400 / 4600 parcels, about 3 /
- * 11 CPU minutes).  The default L0 = 25 m keeps the parcels, so it keeps
+ * Size: L0 = 50 m is the validated column (~3400 / 4600 parcels, 2-3 / ~11
+ * CPU minutes).  The default L0 = 25 m keeps the parcels, so it keeps
  * the groups of Ch. 7.3 (Eq. 7.1): a = 3, [rho] = 2.65, n, theta, beta,
  * eta and Re (Eq. 7.4: set by the real grains d = D10/alpha, g and mu); with
  * K_n scaled as L0 also [eps] = p0 D10/K_n (Eq. 7.5), so the overlaps stay
@@ -217,8 +217,8 @@ int main(int argc, char **argv) {
   }
   int64_t np;
   CHECK(granula_particles_count(ps, &np));
-  double *zero = calloc(3 * (size_t)np, sizeof *zero);
-  if (!zero) return EXIT_FAILURE;
+  double *zero = xmalloc(3 * (size_t)np * sizeof *zero);
+  memset(zero, 0, 3 * (size_t)np * sizeof *zero);
   CHECK(granula_particles_set(ps, GRANULA_P_VELOCITY, 0, np, zero)); /* at rest, lid off */
   CHECK(granula_particles_set(ps, GRANULA_P_OMEGA, 0, np, zero));
   CHECK(granula_particles_wall_remove(ps, lid));
