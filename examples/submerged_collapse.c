@@ -11,9 +11,11 @@
  *   3. gate removed; the runout (L - L0)/L0, the deposit height and the
  *      excess pore pressure u_e = p - p_hydrostatic in the bottom row of
  *      cells under the column, over p0 = (1 - n)(rho_s - rho_f) g H0, are
- *      printed as the column spreads.
+ *      printed as the column spreads, and optionally written as CSV (one
+ *      row per printed line: T, runout, height, mean and max u_e/p0).
  *
- * Usage: submerged_collapse [a [L0_in_m]]   (defaults 2.0, 0.0216: ~800 grains)
+ * Usage: submerged_collapse [a [L0_in_m [out.csv]]]
+ *        (defaults 2.0, 0.0216: ~800 grains; no CSV)
  * Build: cc submerged_collapse.c $(pkg-config --cflags --libs granula) -lm
  */
 #include <granula.h>
@@ -36,9 +38,15 @@
 int main(int argc, char **argv) {
   const double a = argc > 1 ? atof(argv[1]) : 2.0, L0 = argc > 2 ? atof(argv[2]) : 0.0216;
   if (!(a > 0.3 && a < 10) || !(L0 > 0.005 && L0 < 0.2)) {
-    fprintf(stderr, "usage: %s [a (0.3..10) [L0 in m (0.005..0.2)]]\n", argv[0]);
+    fprintf(stderr, "usage: %s [a (0.3..10) [L0 in m (0.005..0.2) [out.csv]]]\n", argv[0]);
     return EXIT_FAILURE;
   }
+  FILE *csv = argc > 3 ? fopen(argv[3], "w") : NULL;
+  if (argc > 3 && !csv) {
+    perror(argv[3]);
+    return EXIT_FAILURE;
+  }
+  if (csv) fprintf(csv, "T,runout,height,ue_mean_p0,ue_max_p0\n");
   const double PI = 3.14159265358979323846, G = 981, RHO_S = 2650, RHO_F = 1000, MU = 0.01, DT = 1e-7;
   const double H0 = a * L0, W = 3 * 3.6e-3, h = W; /* slice of 3 largest grains; cubic cells h = W */
   const double xmax = h * ceil(6 * L0 / h), ztop = h * ceil(1.3 * H0 / h), tau = sqrt(H0 / G);
@@ -154,10 +162,18 @@ int main(int argc, char **argv) {
     for (int b = 0; b < 64; b++)
       if (prof[b] == prof[b] && prof[b] - zb > hf) hf = prof[b] - zb;
     CHECK(granula_measure_excess_pressure(grid, datum, 0.0, plo, phi, 1.0, u));
-    if (s % 4 == 0)
+    if (s % 4 == 0) {
       printf("  %4.1f   %8.3f   %5.2f   %14.4f %8.4f\n", 0.2 * s, (xf - L0) / L0, hf / L0,
              u[GRANULA_PORE_MEAN] / p0, u[GRANULA_PORE_MAX] / p0);
+      if (csv)
+        fprintf(csv, "%.1f,%.4f,%.4f,%.5f,%.5f\n", 0.2 * s, (xf - L0) / L0, hf / L0, u[GRANULA_PORE_MEAN] / p0,
+                u[GRANULA_PORE_MAX] / p0);
+    }
     CHECK(granula_coupler_step(cp, (int64_t)llround(0.2 * tau / (100 * DT)))); /* [T] += 0.2 */
+  }
+  if (csv && fclose(csv)) {
+    perror(argv[3]);
+    return EXIT_FAILURE;
   }
   free(x), free(r), free(mat), free(fixed), free(ids), free(p);
   CHECK(granula_coupler_destroy(cp));
