@@ -289,7 +289,7 @@ int main(int argc, char **argv) {
   const clock_t c0 = clock();
   prepare(ctx, ps, a, L0d * D10, &c);
   const double cpu_prep = (double)(clock() - c0) / CLOCKS_PER_SEC;
-  printf("column: a = %.2f (measured), L0 = %.0f D10, %lld grains, prepared in %.0f CPU s\n", c.a_meas, L0d,
+  printf("column: a = %.2f (measured), L0 = %g D10, %lld grains, prepared in %.0f CPU s\n", c.a_meas, L0d,
          (long long)c.grains, cpu_prep);
   membuf ck = {0};
   CHECK(granula_particles_save(ps, mem_write, &ck));
