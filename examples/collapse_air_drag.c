@@ -31,10 +31,10 @@
  * smooth measure, next to the energy the contacts dissipate.
  *
  * Usage: collapse_air_drag [a [L0_in_D10 [out.csv]]]
- *        defaults: a = 3.3, L0 = 12 D10 (~2100 grains; about 50 CPU s for
- *        the preparation and both runs), no CSV.  The CSV has [T] and the runout
- *        (L - L0)/L0 without and with air every 0.05 [T]; a run that has
- *        stopped keeps its final value.
+ *        defaults: a = 3.3, L0 = 12 D10 (2130 grains; 50-60 CPU s for the
+ *        preparation and both runs), no CSV.  The CSV has [T] and the
+ *        runout (L - L0)/L0 without and with air every 0.05 [T]; a run that
+ *        has stopped keeps its final value.
  * Build: cc collapse_air_drag.c $(pkg-config --cflags --libs granula) -lm
  */
 #include <granula.h>
