@@ -62,6 +62,8 @@ static const char *EXP_F = "Column collapse: a = 10 at the thesis's column width
 #define FULL_L0 25.0 /* the thesis's SD1 width in D10 (-DFULL_L0=4 for a quick test of the part) */
 #endif
 #define CALIB_ETA 0.2
+/* the failure-plane reference 45 + phi/2 (thesis Eq. 5.3), phi = the thesis's angle of repose 31.3 deg */
+#define RANKINE_DEG (45 + 31.3 / 2)
 
 static char *fmt(char *b, size_t n, const char *f, double v) {
   snprintf(b, n, f, v);
@@ -148,7 +150,7 @@ static void failure_rows(vr_report *R, const char *exp, const char *label, const
   }
   double m = k ? s / k : NAN, sd = k > 1 ? sqrt(fmax(0, (s2 - k * m * m) / (k - 1))) : 0;
   double mo = ko ? so / ko : NAN, sdo = ko > 1 ? sqrt(fmax(0, (so2 - ko * mo * mo) / (ko - 1))) : 0;
-  double rank = 45 + 31.3 / 2;
+  const double rank = RANKINE_DEG;
   char qn[160];
   snprintf(qn, sizeof qn, "failure-plane angle (Eq. 5.3), %s", label);
   snprintf(b1, sizeof b1, "%.1f +- %.1f deg (%d runs)", m, sd, k);
@@ -631,7 +633,7 @@ static int part_scale(const size_t *J10, const int *n10, const size_t *J33, cons
              "the thesis's wording; band 0.5% of E_k at the peak (max E_k,rot/E0 for the reading on the E0 scale)");
       snprintf(qn, sizeof qn, "a = %.2f, L0 = %.1f D10: failure-plane angle", am, L[k]);
       snprintf(b1, sizeof b1, "%.1f deg (%.1f-%.1f; %d slices, seed 1)", fm, f1, f2, q[0].failure_points);
-      vr_row(&R, EXP_W, qn, b1, "approx. 61 deg", "45 + phi/2 = 60.6 deg", fmt(b3, sizeof b3, "%+.1f deg", fm - 60.65), 0,
+      vr_row(&R, EXP_W, qn, b1, "approx. 61 deg", "45 + phi/2 = 60.6 deg", fmt(b3, sizeof b3, "%+.1f deg", fm - RANKINE_DEG), 0,
              VR_INFO, "thesis definition ([T] = 0.07, |v| > 1% sqrt(g H0)); pooled over the widths below");
     }
     char qn[128];
@@ -698,7 +700,7 @@ static int part_full(const size_t *jf) {
            "the thesis's wording; band 0.5% of E_k at the peak");
     snprintf(qn, sizeof qn, "eta = %.1f: failure-plane angle (Eq. 5.3)", etas[e]);
     snprintf(b1, sizeof b1, "%.1f deg (%d slices)", q->failure_deg, q->failure_points);
-    const double rank = 45 + 31.3 / 2;
+    const double rank = RANKINE_DEG;
     vr_row(&R, EXP_F, qn, b1, "approx. 61 deg", fmt(b2, sizeof b2, "45 + phi/2 = %.1f deg", rank),
            fmt(b3, sizeof b3, "%+.1f deg", q->failure_deg - rank), 0,
            q->failure_points >= 4 && fabs(q->failure_deg - rank) <= 5 ? VR_PASS : VR_FAIL,
