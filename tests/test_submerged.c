@@ -145,6 +145,16 @@ START_TEST(small_submerged_collapse_runs_shorter) {
    * rho_s / (rho_s - rho_f) = 1.6 times more) */
   ck_assert_double_gt(wet.sig_base0, 0.55);
   ck_assert_double_lt(wet.sig_base0, 1.3);
+  /* the weight the grains hand to the water while they collapse (drag plus excess-pressure gradient beyond
+   * the hydrostatic buoyancy, largest sample-interval mean as a share of their buoyant weight; SS2: 0.28-0.32,
+   * docs/submerged.md): positive and well below the whole weight.  A force that left out the pressure
+   * gradient would read about -rho_f / (rho_s - rho_f) = -0.6, a buoyancy subtracted with the wrong sign
+   * +1.2; no coupler (the dry run) reads 0 */
+  fprintf(stderr, "submerged check: water carries %.3f of the buoyant weight (T = %.2f), footprint %.3f p0, base row %.3f p0\n",
+          wet.wl_all, wet.wl_allT, wet.wl_col, wet.wl_base);
+  ck_assert_double_gt(wet.wl_all, 0.02);
+  ck_assert_double_lt(wet.wl_all, 0.8);
+  ck_assert_double_eq(dry.wl_all, 0);
 }
 END_TEST
 

@@ -85,6 +85,7 @@ typedef struct {
   int cells_z;            /* vertical refinement: cells of height h / cells_z (0, 1: cubic cells) */
   double rest_mu, rest_mu_T; /* viscosity (Pa s) during the first rest_mu_T (T) of the rest, then mu again (0: off):
                                 a more permeable bed drains the consolidation excess of the immersion faster */
+  int drag;               /* drag model GRANULA_DRAG_* (0: the coupler's default, GRANULA_DRAG_DIFELICE_THESIS) */
 } sm_params;
 
 typedef struct {
@@ -134,6 +135,15 @@ typedef struct {
    * the largest over the samples of the 99th percentile over the grains, of the maximum, and of the fraction of
    * grains above 0.5; T of the largest percentile; the terminal speed of a D10 grain (m/s) */
   double slip_p99, slip_max, slip_frac, slip_p99T, slip_wt10;
+  /* the load the water carries (fluid only): the vertical fluid force on the free grains beyond the hydrostatic
+   * buoyancy rho_f V g (drag plus the excess-pressure gradient), averaged over each sample interval (every
+   * exchange), then the largest interval mean: over all free grains as a share of their buoyant weight; over the
+   * grains above the initial column's footprint (x < L0) per footprint area over p0, next to the bottom-row mean
+   * excess under the column over p0 (the same load if the water passes the grains' weight straight down to the
+   * floor); T at the end of the interval of each maximum; the largest |difference| of the two footprint means
+   * over the intervals, and the share of the free grains' buoyant weight of the grains above the footprint at
+   * the interval of the footprint maximum */
+  double wl_all, wl_col, wl_base, wl_allT, wl_colT, wl_baseT, wl_diff, wl_colw;
 } sm_result;
 
 static inline double sm_now(void) {
@@ -263,22 +273,29 @@ static inline void sm_extremes(const double *f, const double *por, int64_t n, do
   }
 }
 
-/* Terminal settling speed wt of one sphere of diameter d alone in the fluid (porosity 1) under the coupler's
- * default drag (GRANULA_DRAG_DIFELICE_THESIS with the Brown-Lawler C_d, Eq. 3.15): the root of the balance
- * c(w) w = (rho_s - rho_f) g pi d^3 / 6 (the terminal velocity of thesis Eq. 6.20).  c(w) >= c(0) = 3 pi mu d,
- * so the Stokes speed bounds the root from above; bisection to 1e-12 of it. */
-static inline int sm_terminal(double rho_s, double rho_f, double mu, double g, double d, double *wt) {
-  const double Wb = (rho_s - rho_f) * g * SM_PI * d * d * d / 6;
+/* Settling speed w of one sphere of diameter d, relative to the fluid, in a uniform suspension of porosity n
+ * under the coupler's default drag (GRANULA_DRAG_DIFELICE_THESIS with the Brown-Lawler C_d, Eq. 3.15): the root
+ * of c(w, n) w = n (rho_s - rho_f) g pi d^3 / 6, the drag's share of the buoyant weight when the excess-pressure
+ * gradient of the suspension, (1 - n)(rho_s - rho_f) g, carries the rest (at this speed the water carries the
+ * grain's whole weight).  n = 1: the terminal velocity of one grain alone (thesis Eq. 6.20).  c(w) >= c(0, n) >=
+ * 3 pi mu d, so the Stokes speed bounds the root from above; bisection to 1e-12 of it. */
+static inline int sm_settling(double rho_s, double rho_f, double mu, double g, double d, double n, double *w_out) {
+  const double Wb = n * (rho_s - rho_f) * g * SM_PI * d * d * d / 6;
   double lo = 0, hi = Wb / (3 * SM_PI * mu * d), c;
   for (int it = 0; it < 60; it++) {
     double w = 0.5 * (lo + hi);
-    int st = granula_drag_particle(NULL, GRANULA_DRAG_DIFELICE_THESIS, GRANULA_CD_BROWN_LAWLER, rho_f, mu, d, 1.0, w, &c);
+    int st = granula_drag_particle(NULL, GRANULA_DRAG_DIFELICE_THESIS, GRANULA_CD_BROWN_LAWLER, rho_f, mu, d, n, w, &c);
     if (st) return st;
     if (c * w > Wb) hi = w;
     else lo = w;
   }
-  *wt = 0.5 * (lo + hi);
+  *w_out = 0.5 * (lo + hi);
   return 0;
+}
+
+/* Terminal settling speed wt of one sphere of diameter d alone in the fluid (porosity 1). */
+static inline int sm_terminal(double rho_s, double rho_f, double mu, double g, double d, double *wt) {
+  return sm_settling(rho_s, rho_f, mu, g, d, 1.0, wt);
 }
 
 static int sm_cmp_double(const void *a, const void *b) {
@@ -323,6 +340,31 @@ done:
   return st;
 }
 
+/* The vertical fluid force on the free grains beyond the hydrostatic buoyancy, F_fluid,z - rho_f V g (the drag
+ * and the excess-pressure gradient: the part of the grains' weight handed to the water, Eq. 6.24), summed over
+ * all free grains (*f_all) and over those with x < xcol (*f_col), with the buoyant weights (m - rho_f V) g of the
+ * same grains (*w_all, *w_col).  buf: 9 doubles per particle of scratch. */
+static inline int sm_water_load(granula_particles *ps, double rho_f, double g, double xcol, double *buf,
+                                double *f_all, double *w_all, double *f_col, double *w_col) {
+  int64_t n;
+  int st = granula_particles_count(ps, &n);
+  if (st) return st;
+  double *ff = buf, *x = buf + 3 * n, *r = buf + 6 * n, *m = buf + 7 * n, *fx = buf + 8 * n;
+  *f_all = *w_all = *f_col = *w_col = 0;
+  if ((st = granula_particles_get(ps, GRANULA_P_FLUID_FORCE, 0, n, ff)) ||
+      (st = granula_particles_get(ps, GRANULA_P_POSITION, 0, n, x)) ||
+      (st = granula_particles_get(ps, GRANULA_P_RADIUS, 0, n, r)) || (st = granula_particles_get(ps, GRANULA_P_MASS, 0, n, m)) ||
+      (st = granula_particles_get(ps, GRANULA_P_FIXED, 0, n, fx)))
+    return st;
+  for (int64_t i = 0; i < n; i++) {
+    if (fx[i] != 0) continue; /* the floor grains */
+    const double vb = rho_f * (4.0 / 3.0) * SM_PI * r[i] * r[i] * r[i] * g, f = ff[3 * i + 2] - vb, w = m[i] * g - vb;
+    *f_all += f, *w_all += w;
+    if (x[3 * i] < xcol) *f_col += f, *w_col += w;
+  }
+  return 0;
+}
+
 static inline int sm_run(const sm_params *P, sm_result *R) {
   memset(R, 0, sizeof *R);
   double t_start = sm_now();
@@ -332,6 +374,7 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
   granula_coupler *cp = NULL;
   granula_psd *psd = NULL, *psd_small = NULL, *psd_floor = NULL;
   double *pos = NULL, *rad = NULL, *fix = NULL, *f_ex = NULL, *f_por = NULL, *f_acc = NULL, *f_nacc = NULL;
+  double *wbuf = NULL; /* sm_water_load scratch */
   int *mats = NULL;
   int64_t *ids = NULL;
   FILE *csv = NULL;
@@ -567,6 +610,7 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
     SM_TRY(granula_coupler_set_fluid(cp, P->rho_f, P->mu));
     SM_TRY(granula_coupler_set_substeps(cp, P->substeps));
     SM_TRY(granula_coupler_set_porosity(cp, GRANULA_POROSITY_OVERLAP, P->smoothing * h, 0.05));
+    if (P->drag) SM_TRY(granula_coupler_set_drag(cp, P->drag));
     if (!P->loose) { /* buoyancy unloads the contacts a little: let the column and the fluid settle */
       const double rest = P->rest_T > 0 ? P->rest_T : 0.3;
       int64_t nex = (int64_t)ceil(rest * tau / (P->dt * P->substeps));
@@ -644,7 +688,10 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
       fprintf(csv, "# %s: t_s T runout height ke_J base_min base_max base_mean mass_min mass_max sigzz_base "
                    "ex_max ex_min mean_max mean_min int_min int_max overlap (excess pressures and sigma'_zz over p0 = %.6g Pa; "
                    "T = t sqrt(g/H0); ex_*: every exchange of the interval ending here, mean_*: the field averaged over "
-                   "it, cells with grains; int_*: this instant, interior cells; overlap: largest / guard)\n",
+                   "it, cells with grains; int_*: this instant, interior cells; overlap: largest / guard; wl_all: the "
+                   "free grains' buoyant weight share the water carries, wl_col: that load over the footprint x < L0 "
+                   "per area / p0, wl_base: the bottom-row mean excess under the column / p0, all three the means over "
+                   "the interval ending here)\n",
               P->name, R->p0);
   }
   const int64_t chunk = (int64_t)fmax(1.0, round(P->T_sample * tau / (P->dt * (double)substeps)));
@@ -659,8 +706,13 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
   if (cp) {
     f_ex = malloc(sizeof(double) * (size_t)ncell), f_por = malloc(sizeof(double) * (size_t)ncell);
     f_acc = malloc(sizeof(double) * (size_t)ncell), f_nacc = malloc(sizeof(double) * (size_t)ncell);
-    if (!f_ex || !f_por || !f_acc || !f_nacc) goto fail;
+    int64_t np;
+    SM_TRY(granula_particles_count(ps, &np));
+    wbuf = malloc(sizeof(double) * 9 * (size_t)(np > 0 ? np : 1));
+    if (!f_ex || !f_por || !f_acc || !f_nacc || !wbuf) goto fail;
   }
+  double wv[3] = {0, 0, 0}; /* the interval just run: water-load means wl_all, wl_col, wl_base */
+  R->wl_all = R->wl_col = R->wl_base = -HUGE_VAL;
   const double elo[3] = {0, 0, 0}, ehi[3] = {L0, W, hz}, alo[3] = {0, 0, 0}, ahi[3] = {xmax, W, ztop};
   const double slo[3] = {0, 0, zb}, shi[3] = {L0, W, zb + 0.2 * H0};
   enum { SM_NS = 8192 };
@@ -719,10 +771,11 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
       R->slip_max = fmax(R->slip_max, sx), R->slip_frac = fmax(R->slip_frac, sf);
     }
     if (csv)
-      fprintf(csv, "%.6g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.4g\n", t - t0,
-              T, (xf - L0) / L0, hf / L0, ke, pb[GRANULA_PORE_MIN] / R->p0, pb[GRANULA_PORE_MAX] / R->p0,
+      fprintf(csv, "%.6g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.5g %.4g %.5g %.5g %.5g\n",
+              t - t0, T, (xf - L0) / L0, hf / L0, ke, pb[GRANULA_PORE_MIN] / R->p0, pb[GRANULA_PORE_MAX] / R->p0,
               pb[GRANULA_PORE_MEAN] / R->p0, pm[GRANULA_PORE_MIN] / R->p0, pm[GRANULA_PORE_MAX] / R->p0, sig[8] / R->p0,
-              iv[0], iv[1], iv[2], iv[3], pi[GRANULA_PORE_MIN] / R->p0, pi[GRANULA_PORE_MAX] / R->p0, ov);
+              iv[0], iv[1], iv[2], iv[3], pi[GRANULA_PORE_MIN] / R->p0, pi[GRANULA_PORE_MAX] / R->p0, ov, wv[0], wv[1],
+              wv[2]);
     if (P->verbose && sample % 10 == 0)
       fprintf(stderr, "  %s: T = %6.2f  runout %5.2f  height %5.2f  KE/peak %.2e  base excess [%+.3f, %+.3f] p0  "
                       "mass [%+.3f, %+.3f] p0  sigma'_zz,base %.3f p0  wall %.0f s\n",
@@ -743,11 +796,21 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
       iv[0] = iv[2] = -HUGE_VAL, iv[1] = iv[3] = HUGE_VAL;
       memset(f_acc, 0, sizeof(double) * (size_t)ncell);
       memset(f_nacc, 0, sizeof(double) * (size_t)ncell);
+      double wacc[4] = {0, 0, 0, 0}; /* water load: all-grain share, footprint / p0, base row / p0, footprint weight share */
       for (int64_t e = 0; e < chunk; e++) {
         SM_TRY(granula_coupler_step(cp, 1));
         SM_TRY(granula_excess_pressure_field(grid, datum, 0.0, f_ex));
         SM_TRY(granula_grid_get(grid, GRANULA_G_POROSITY, f_por));
         R->nexch++;
+        { /* the load the water carries, against the excess pressure under the column (read only) */
+          double fa, wa, fc, wc, ub = 0;
+          int64_t nb = 0;
+          SM_TRY(sm_water_load(ps, P->rho_f, G, L0, wbuf, &fa, &wa, &fc, &wc));
+          for (int64_t c = 0; c < nx * cy && c < ncell; c++)
+            if (((double)(c % nx) + 0.5) * h < L0) ub += f_ex[c], nb++;
+          wacc[0] += wa > 0 ? fa / wa : 0, wacc[1] += fc / (R->p0 * L0 * W), wacc[2] += nb ? ub / (double)nb / R->p0 : 0;
+          wacc[3] += wa > 0 ? wc / wa : 0;
+        }
         double mx = 0, mn = 0, tnow;
         int64_t imx, imn;
         for (int64_t c = 0; c < ncell; c++) f_acc[c] += f_ex[c], f_nacc[c] += f_por[c];
@@ -767,6 +830,14 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
         if (imx >= 0) R->exi_max = fmax(R->exi_max, mx / R->p0), R->exi_min = fmin(R->exi_min, mn / R->p0);
       }
       for (int64_t c = 0; c < ncell; c++) f_acc[c] /= (double)chunk, f_nacc[c] /= (double)chunk;
+      for (int k = 0; k < 3; k++) wv[k] = wacc[k] / (double)chunk;
+      {
+        const double Tm = T + P->T_sample; /* the interval ends at T + T_sample */
+        if (wv[0] > R->wl_all) R->wl_all = wv[0], R->wl_allT = Tm;
+        if (wv[1] > R->wl_col) R->wl_col = wv[1], R->wl_colT = Tm, R->wl_colw = wacc[3] / (double)chunk;
+        if (wv[2] > R->wl_base) R->wl_base = wv[2], R->wl_baseT = Tm;
+        R->wl_diff = fmax(R->wl_diff, fabs(wv[1] - wv[2]));
+      }
       double mx = 0, mn = 0;
       int64_t imx, imn;
       sm_extremes(f_acc, f_nacc, ncell, 0.9, &mx, &mn, &imx, &imn);
@@ -794,6 +865,7 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
   if (!cp) R->ex_max = R->ex_min = R->exi_max = R->exi_min = R->inti_max = R->inti_min = 0;
   if (!cp) R->avg_max = R->avg_min = R->avgi_max = R->avgi_min = 0;
   if (R->avgb_min == HUGE_VAL) R->avgb_min = 0;
+  if (R->wl_all == -HUGE_VAL) R->wl_all = R->wl_col = R->wl_base = 0;
   if (R->avgb2_min == HUGE_VAL) R->avgb2_min = 0;
   /* running mean of the base-row mean over a window of 0.5 T (the sample-to-sample scatter is a
    * fluctuation of a few exchanges; the thesis shows snapshots of smooth fields) */
@@ -824,7 +896,7 @@ fail:
   R->cpu = (double)clock() / CLOCKS_PER_SEC;
   if (csv) fclose(csv);
   free(pos), free(rad), free(fix), free(mats), free(ids);
-  free(f_ex), free(f_por), free(f_acc), free(f_nacc);
+  free(f_ex), free(f_por), free(f_acc), free(f_nacc), free(wbuf);
   granula_coupler_destroy(cp);
   granula_grid_destroy(grid);
   granula_psd_destroy(psd);

@@ -17,6 +17,8 @@
  *   SS_DT        DEM step, s (1e-7)
  *   SS_SEED      the seed (instead of the argument)
  *   SS_L0        study: the column width, mm (21.6; the thesis's SS2 column is 50)
+ *   SS_DRAG      study: the drag model GRANULA_DRAG_* (3, the thesis's Di Felice; 4: Di Felice (1994),
+ *                5: Ergun / Wen-Yu), i.e. the bed's permeability at the same grains
  * The prepared dry column is cached in <out>/submerged_ss_prep_<seed>_<L0>_<a>.chk (the study runs
  * of one seed share it; delete it after changing the preparation). */
 #include "report.h"
@@ -73,8 +75,26 @@ static void ss_slip_row(vr_report *r, const char *E, const sm_result *S) {
          S->slip_p99 <= 0.5 ? VR_PASS : VR_FAIL, n);
 }
 
+/* The thesis's reading of Fig. 7-17 (relative speeds below half the single-grain terminal speed, so no grain
+ * settles steadily and the excess stays small, Ch. 7.5.3) against hindered settling: the relative speed at which
+ * the water carries a D10 grain's whole buoyant weight in a suspension of porosity n (sm_settling), over w_t. */
+static void ss_hindered_row(vr_report *r, const char *E, const sm_result *S, const sm_params *P) {
+  const double nn[3] = {0.45, 0.5, 0.6};
+  double w[3] = {0, 0, 0};
+  for (int k = 0; k < 3; k++)
+    if (sm_settling(P->rho_s, P->rho_f, P->mu, P->g, 2e-3, nn[k], &w[k])) return;
+  char a[96];
+  snprintf(a, sizeof a, "%.2f / %.2f / %.2f", w[0] / S->slip_wt10, w[1] / S->slip_wt10, w[2] / S->slip_wt10);
+  vr_row(r, E, "relative speed that puts a D10 grain's whole weight on the water, n = 0.45 / 0.5 / 0.6, over w_t", a,
+         "not steady settling below 0.5 (Ch. 7.5.3)", "—", "—", 0.0, VR_INFO,
+         "settling speed in a uniform suspension of porosity n under the coupler's drag (Eqs. 3.13-3.15): the drag "
+         "carries n of the buoyant weight, the excess-pressure gradient the rest. Below 0.5: inside the mass "
+         "(n <= 0.6) a grain slower than half of w_t already hands its whole weight to the water, so the thesis's "
+         "bound on the relative speeds (Fig. 7-17) does not bound the excess pressure");
+}
+
 static void pressure_rows(vr_report *r, const char *E, const char *tag, const sm_result *S, const sm_params *P) {
-  char q[160], a[128], n[256];
+  char q[160], a[128], n[600];
   snprintf(q, sizeof q, "%sexcess u_e/p0 max / min, every exchange, cells with grains", tag);
   snprintf(a, sizeof a, "%+.3f / %+.3f", S->ex_max, S->ex_min);
   snprintf(n, sizeof n,
@@ -97,6 +117,17 @@ static void pressure_rows(vr_report *r, const char *E, const char *tag, const sm
            100 * S->frac_over);
   vr_row(r, E, q, a, "≤ 0.04 (Fig. 7-18)", "—", "—", S->wall, VR_INFO,
          "cells with grains; a sampling as coarse as the thesis's handful of snapshots (Fig. 7-18)");
+  snprintf(q, sizeof q, "%sload the water carries: share of the free grains' buoyant weight, largest 0.1 T mean", tag);
+  snprintf(a, sizeof a, "%.3f (T = %.1f); footprint %.3f p0 against base-row excess %.3f p0", S->wl_all, S->wl_allT,
+           S->wl_col, S->wl_base);
+  snprintf(n, sizeof n,
+           "sum over the free grains of the vertical fluid force beyond the hydrostatic buoyancy rho_f V g (drag and "
+           "excess-pressure gradient, Eq. 6.24) over their buoyant weight, every exchange, averaged over each 0.1 T; "
+           "footprint: the same force on the grains above x < L0 per footprint area / p0 (T = %.1f), next to the mean "
+           "excess of the bottom row under the column (T = %.1f; they differ by up to %.3f p0 over the intervals: the "
+           "water spreads the load sideways)",
+           S->wl_colT, S->wl_baseT, S->wl_diff);
+  vr_row(r, E, q, a, "—", "—", "—", S->wall, VR_INFO, n);
   snprintf(q, sizeof q, "%shydrostatic reference: largest |u_e|/p0 at release", tag);
   snprintf(a, sizeof a, "%.4f", S->ref0);
   vr_row(r, E, q, a, "0 (Fig. 7-18, T = 0)", "—", "—", S->wall, S->ref0 <= 0.01 ? VR_PASS : VR_FAIL,
@@ -148,6 +179,7 @@ static void ss2_case(vr_report *rp, uint64_t seed) {
   vr_row(rp, E, "deposit height submerged / dry, H_f/L0", a, "≈ 1 (Fig. 7-6)", "—", vr_relerr(e, sizeof e, hr, 1.0),
          D.wall + S.wall, fabs(hr - 1) <= 0.2 ? VR_PASS : VR_FAIL, "pass within 20% (deposit surface from contact points)");
   ss_slip_row(rp, E, &S);
+  ss_hindered_row(rp, E, &S, &Pw);
   double um = fmax(fabs(S.mass_max), fabs(S.mass_min));
   snprintf(a, sizeof a, "%+.3f / %+.3f", S.mass_max, S.mass_min);
   snprintf(b, sizeof b, "%.0fx", um / 0.04);
@@ -188,8 +220,10 @@ static void ss2_case(vr_report *rp, uint64_t seed) {
   vr_row(rp, E, "submerged wall split DEM / fluid / coupling", a, "—", "—", "—", S.wall, VR_INFO,
          "the coupler's own clock; preparation not included");
   vr_plot(rp, E, "submerged_ss",
-          "Left: runout against time, dry and submerged, same column. Right: excess pore pressure over p0 in the "
-          "submerged run (base row under the column: mean and largest cell; all grain-filled cells: extremes).");
+          "Left: runout against time, dry and submerged, same column. Middle: excess pore pressure over p0 in the "
+          "submerged run (base row under the column: mean and largest cell; all grain-filled cells: extremes). "
+          "Right: the weight the grains hand to the water (fluid force beyond the hydrostatic buoyancy), as a share "
+          "of their buoyant weight and over the column's footprint, against the base-row excess under the column.");
   printf("submerged_ss: dry runout %.3f height %.3f (%.0f s); submerged runout %.3f height %.3f excess [%.3f, %.3f] "
          "p0 base [%.3f, %.3f] (%.0f s)\n",
          D.runout, D.height, D.wall, S.runout, S.height, S.mass_min, S.mass_max, S.base_min, S.base_max, S.wall);
@@ -268,6 +302,11 @@ static int study_case(uint64_t seed) {
     size_t k = strlen(tag);
     snprintf(tag + k, sizeof tag - k, "_L0%.3gmm", 1e3 * L0);
   }
+  const int drag = (int)env_d("SS_DRAG", 0);
+  if (drag) {
+    size_t k = strlen(tag);
+    snprintf(tag + k, sizeof tag - k, "_drag%d", drag);
+  }
   snprintf(prog, sizeof prog, "submerged_ss_study_%s", tag);
   snprintf(pw, sizeof pw, "%s/%s.dat", vr_outdir(), prog);
   vr_report r;
@@ -275,14 +314,20 @@ static int study_case(uint64_t seed) {
   char E[256];
   snprintf(E, sizeof E, "SS2 pore-pressure study (docs/submerged.md): %s", tag);
   sm_params P = ss_params(1, seed, pw, 3.3, L0, 0);
+  P.drag = drag;
   sm_result S;
   if (sm_run(&P, &S)) {
     vr_row(&r, E, "run", "failed", "—", "—", "—", S.wall, VR_FAIL, "a stepping call failed (stderr)");
     return vr_close(&r);
   }
-  vr_text(&r, E, "SS2 submerged only, L0 = %.1f mm (%lld grains, [S] = %.0f), h = %.2f mm (%lld x %lld x %lld cells), smoothing %.2f mm, fluid step %.2g s, DEM step %.2g s.",
+  const char *dn = drag == GRANULA_DRAG_NONE                  ? "none"
+                   : drag == GRANULA_DRAG_STOKES              ? "Stokes"
+                   : drag == GRANULA_DRAG_DIFELICE            ? "Di Felice (1994), n^2 weaker than the thesis's"
+                   : drag == GRANULA_DRAG_ERGUN_WENYU         ? "Ergun / Wen-Yu"
+                                                              : "the thesis's Di Felice (Eqs. 3.13-3.15)";
+  vr_text(&r, E, "SS2 submerged only, L0 = %.1f mm (%lld grains, [S] = %.0f), h = %.2f mm (%lld x %lld x %lld cells), smoothing %.2f mm, fluid step %.2g s, DEM step %.2g s, drag %s.",
           1e3 * L0, (long long)S.ngrains, S.S, 1e3 * S.h, (long long)S.ncells[0], (long long)S.ncells[1],
-          (long long)S.ncells[2], 1e3 * P.smoothing * S.h, P.dt * P.substeps, P.dt);
+          (long long)S.ncells[2], 1e3 * P.smoothing * S.h, P.dt * P.substeps, P.dt, dn);
   char a[96];
   snprintf(a, sizeof a, "%+.3f / %+.3f", S.mass_max, S.mass_min);
   vr_row(&r, E, "excess u_e/p0 max / min at the samples (0.1 T), cells with grains", a, "≤ 0.04", "—", "—", S.wall, VR_INFO, "");
@@ -299,6 +344,9 @@ static int study_case(uint64_t seed) {
          S.at_max[3], S.at_min[0], S.at_min[1], S.at_min[2], S.at_min[3], S.exi_min, S.exi_max, S.avg_min, S.avg_max,
          S.avgi_min, S.avgi_max, S.snap_min, S.snap_max, S.frac_over, S.ref0, S.runout, S.height, S.T_end, S.wall, S.timing[0], S.timing[1], S.timing[2],
          S.cpu);
+  printf("study %s: water load (interval means) all-grain share max %.3f (T %.1f); footprint %.3f p0 (T %.1f, weight share "
+         "%.2f) base row %.3f p0 (T %.1f); largest |footprint - base| %.3f p0\n",
+         tag, S.wl_all, S.wl_allT, S.wl_col, S.wl_colT, S.wl_colw, S.wl_base, S.wl_baseT, S.wl_diff);
   return vr_close(&r);
 }
 
