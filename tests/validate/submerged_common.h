@@ -135,6 +135,7 @@ typedef struct {
    * the largest over the samples of the 99th percentile over the grains, of the maximum, and of the fraction of
    * grains above 0.5; T of the largest percentile; the terminal speed of a D10 grain (m/s) */
   double slip_p99, slip_max, slip_frac, slip_p99T, slip_wt10;
+  double vmax, vmaxT; /* the largest grain speed |v| at the samples after release (m/s; fluid, alpha = 1 only) and its T */
   /* the load the water carries (fluid only): the vertical fluid force on the free grains beyond the hydrostatic
    * buoyancy rho_f V g (drag plus the excess-pressure gradient), averaged over each sample interval (every
    * exchange), then the largest interval mean: over all free grains as a share of their buoyant weight; over the
@@ -304,12 +305,14 @@ static int sm_cmp_double(const void *a, const void *b) {
 }
 
 /* |v - u| / wt(d) over the free grains (u: GRANULA_P_DRAG_VELOCITY, the fluid velocity the coupler interpolated
- * to the grain's centre): its 99th percentile, maximum and the fraction above 0.5 */
-static inline int sm_slip(granula_particles *ps, const sm_params *P, double *p99, double *mx, double *frac) {
+ * to the grain's centre): its 99th percentile, maximum and the fraction above 0.5; *vmax: the largest grain
+ * speed |v| (m/s) */
+static inline int sm_slip(granula_particles *ps, const sm_params *P, double *p99, double *mx, double *frac,
+                          double *vmax) {
   int64_t n;
   int st = granula_particles_count(ps, &n);
   if (st) return st;
-  *p99 = *mx = *frac = 0;
+  *p99 = *mx = *frac = *vmax = 0;
   if (n <= 0) return 0;
   double *v = malloc(sizeof(double) * 3 * (size_t)n), *u = malloc(sizeof(double) * 3 * (size_t)n);
   double *r = malloc(sizeof(double) * (size_t)n), *fx = malloc(sizeof(double) * (size_t)n);
@@ -327,6 +330,7 @@ static inline int sm_slip(granula_particles *ps, const sm_params *P, double *p99
     double wt, dx = v[3 * i] - u[3 * i], dy = v[3 * i + 1] - u[3 * i + 1], dz = v[3 * i + 2] - u[3 * i + 2];
     if ((st = sm_terminal(P->rho_s, P->rho_f, P->mu, P->g, 2 * r[i], &wt))) goto done;
     q[m] = sqrt(dx * dx + dy * dy + dz * dz) / wt;
+    *vmax = fmax(*vmax, sqrt(v[3 * i] * v[3 * i] + v[3 * i + 1] * v[3 * i + 1] + v[3 * i + 2] * v[3 * i + 2]));
     over += q[m] > 0.5;
     m++;
   }
@@ -765,8 +769,9 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
       ser_u[nser++] = pb[GRANULA_PORE_MEAN] / R->p0;
     R->runout = (xf - L0) / L0, R->height = hf / L0, R->t_end = t - t0, R->T_end = T; /* so far (kept on failure) */
     if (cp && P->cg <= 1 && sample > 0) { /* the grains' slip against the fluid (read only) */
-      double sp, sx, sf;
-      SM_TRY(sm_slip(ps, P, &sp, &sx, &sf));
+      double sp, sx, sf, vm;
+      SM_TRY(sm_slip(ps, P, &sp, &sx, &sf, &vm));
+      if (vm > R->vmax) R->vmax = vm, R->vmaxT = T;
       if (sp > R->slip_p99) R->slip_p99 = sp, R->slip_p99T = T;
       R->slip_max = fmax(R->slip_max, sx), R->slip_frac = fmax(R->slip_frac, sf);
     }

@@ -19,6 +19,7 @@
  *   SS_L0        study: the column width, mm (21.6; the thesis's SS2 column is 50)
  *   SS_DRAG      study: the drag model GRANULA_DRAG_* (3, the thesis's Di Felice; 4: Di Felice (1994),
  *                5: Ergun / Wen-Yu), i.e. the bed's permeability at the same grains
+ *   SS_MU        study: the fluid viscosity, Pa s (0.01: Re = 85, Eq. 7.4; 0.1: Re = 8.5)
  * The prepared dry column is cached in <out>/submerged_ss_prep_<seed>_<L0>_<a>.chk (the study runs
  * of one seed share it; delete it after changing the preparation). */
 #include "report.h"
@@ -73,6 +74,12 @@ static void ss_slip_row(vr_report *r, const char *E, const sm_result *S) {
            S->slip_wt10);
   vr_row(r, E, "grain-fluid relative speed / single-grain terminal speed", a, "< 0.5 (Fig. 7-17)", "—", "—", S->wall,
          S->slip_p99 <= 0.5 ? VR_PASS : VR_FAIL, n);
+  snprintf(a, sizeof a, "%.2f (%.2f m/s at T = %.1f)", S->vmax / S->slip_wt10, S->vmax, S->vmaxT);
+  vr_row(r, E, "largest grain speed / terminal speed of a D10 grain", a, "up to 2.0 (Ch. 7.5.1, Fig. 7-15)", "—", "—",
+         S->wall, VR_INFO,
+         "|v| of the fastest free grain at the 0.1 T samples after release, over w_t of a D10 grain (as the thesis "
+         "normalises, Eq. 6.21). The thesis quotes v0 = 0.28 m/s, the terminal speed of a D10 grain in water at 1 g "
+         "(Ch. 6.2.1); at SS2's 100 g and 0.01 Pa s (the same Re, velocities 10 times larger) it is the w_t here");
 }
 
 /* The thesis's reading of Fig. 7-17 (relative speeds below half the single-grain terminal speed, so no grain
@@ -307,6 +314,11 @@ static int study_case(uint64_t seed) {
     size_t k = strlen(tag);
     snprintf(tag + k, sizeof tag - k, "_drag%d", drag);
   }
+  const double mu = env_d("SS_MU", 0.01);
+  if (mu != 0.01) {
+    size_t k = strlen(tag);
+    snprintf(tag + k, sizeof tag - k, "_mu%.3g", mu);
+  }
   snprintf(prog, sizeof prog, "submerged_ss_study_%s", tag);
   snprintf(pw, sizeof pw, "%s/%s.dat", vr_outdir(), prog);
   vr_report r;
@@ -314,7 +326,7 @@ static int study_case(uint64_t seed) {
   char E[256];
   snprintf(E, sizeof E, "SS2 pore-pressure study (docs/submerged.md): %s", tag);
   sm_params P = ss_params(1, seed, pw, 3.3, L0, 0);
-  P.drag = drag;
+  P.drag = drag, P.mu = mu;
   sm_result S;
   if (sm_run(&P, &S)) {
     vr_row(&r, E, "run", "failed", "—", "—", "—", S.wall, VR_FAIL, "a stepping call failed (stderr)");
@@ -325,9 +337,9 @@ static int study_case(uint64_t seed) {
                    : drag == GRANULA_DRAG_DIFELICE            ? "Di Felice (1994), n^2 weaker than the thesis's"
                    : drag == GRANULA_DRAG_ERGUN_WENYU         ? "Ergun / Wen-Yu"
                                                               : "the thesis's Di Felice (Eqs. 3.13-3.15)";
-  vr_text(&r, E, "SS2 submerged only, L0 = %.1f mm (%lld grains, [S] = %.0f), h = %.2f mm (%lld x %lld x %lld cells), smoothing %.2f mm, fluid step %.2g s, DEM step %.2g s, drag %s.",
+  vr_text(&r, E, "SS2 submerged only, L0 = %.1f mm (%lld grains, [S] = %.0f), h = %.2f mm (%lld x %lld x %lld cells), smoothing %.2f mm, fluid step %.2g s, DEM step %.2g s, drag %s, viscosity %.3g Pa s (Re = %.1f).",
           1e3 * L0, (long long)S.ngrains, S.S, 1e3 * S.h, (long long)S.ncells[0], (long long)S.ncells[1],
-          (long long)S.ncells[2], 1e3 * P.smoothing * S.h, P.dt * P.substeps, P.dt, dn);
+          (long long)S.ncells[2], 1e3 * P.smoothing * S.h, P.dt * P.substeps, P.dt, dn, mu, S.re_micro);
   char a[96];
   snprintf(a, sizeof a, "%+.3f / %+.3f", S.mass_max, S.mass_min);
   vr_row(&r, E, "excess u_e/p0 max / min at the samples (0.1 T), cells with grains", a, "≤ 0.04", "—", "—", S.wall, VR_INFO, "");
