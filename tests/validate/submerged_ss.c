@@ -89,7 +89,7 @@ static void ss_hindered_row(vr_report *r, const char *E, const sm_result *S, con
   const double nn[3] = {0.45, 0.5, 0.6};
   double w[3] = {0, 0, 0};
   for (int k = 0; k < 3; k++)
-    if (sm_settling(P->rho_s, P->rho_f, P->mu, P->g, 2e-3, nn[k], &w[k])) return;
+    if (sm_settling(P->rho_s, P->rho_f, P->mu, P->g, P->dscale, nn[k], &w[k])) return; /* dscale: D10 */
   char a[96];
   snprintf(a, sizeof a, "%.2f / %.2f / %.2f", w[0] / S->slip_wt10, w[1] / S->slip_wt10, w[2] / S->slip_wt10);
   vr_row(r, E, "relative speed that puts a D10 grain's whole weight on the water, n = 0.45 / 0.5 / 0.6, over w_t", a,
