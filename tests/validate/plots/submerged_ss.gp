@@ -27,6 +27,7 @@ plot out."/submerged_ss.csv" index 1 using 2:12 with lines lt 3 lw 1 title "max 
      "" index 1 using 2:8 with lines lw 2 lt 2 dt 2 title "base row under the column, mean", \
      0.04 with lines lt 0 lw 2 title "thesis max 0.04", -0.04 with lines lt 0 lw 2 notitle
 set ylabel "load on the water (0.1 T means)"
+set yrange [-0.1:0.6]
 set title "weight handed to the water, submerged"
 plot out."/submerged_ss.csv" index 1 using 2:19 with lines lw 2 lt 1 title "share of the free grains' buoyant weight", \
      "" index 1 using 2:20 with lines lw 2 lt 2 title "grains above the footprint x < L0, per area / p0", \
