@@ -801,20 +801,16 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
       iv[0] = iv[2] = -HUGE_VAL, iv[1] = iv[3] = HUGE_VAL;
       memset(f_acc, 0, sizeof(double) * (size_t)ncell);
       memset(f_nacc, 0, sizeof(double) * (size_t)ncell);
-      double wacc[4] = {0, 0, 0, 0}; /* water load: all-grain share, footprint / p0, base row / p0, footprint weight share */
+      double wacc[3] = {0, 0, 0}; /* water load: all-grain share, footprint / p0, footprint weight share */
       for (int64_t e = 0; e < chunk; e++) {
         SM_TRY(granula_coupler_step(cp, 1));
         SM_TRY(granula_excess_pressure_field(grid, datum, 0.0, f_ex));
         SM_TRY(granula_grid_get(grid, GRANULA_G_POROSITY, f_por));
         R->nexch++;
-        { /* the load the water carries, against the excess pressure under the column (read only) */
-          double fa, wa, fc, wc, ub = 0;
-          int64_t nb = 0;
+        { /* the load the water carries (read only) */
+          double fa, wa, fc, wc;
           SM_TRY(sm_water_load(ps, P->rho_f, G, L0, wbuf, &fa, &wa, &fc, &wc));
-          for (int64_t c = 0; c < nx * cy && c < ncell; c++)
-            if (((double)(c % nx) + 0.5) * h < L0) ub += f_ex[c], nb++;
-          wacc[0] += wa > 0 ? fa / wa : 0, wacc[1] += fc / (R->p0 * L0 * W), wacc[2] += nb ? ub / (double)nb / R->p0 : 0;
-          wacc[3] += wa > 0 ? wc / wa : 0;
+          wacc[0] += wa > 0 ? fa / wa : 0, wacc[1] += fc / (R->p0 * L0 * W), wacc[2] += wa > 0 ? wc / wa : 0;
         }
         double mx = 0, mn = 0, tnow;
         int64_t imx, imn;
@@ -835,11 +831,17 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
         if (imx >= 0) R->exi_max = fmax(R->exi_max, mx / R->p0), R->exi_min = fmin(R->exi_min, mn / R->p0);
       }
       for (int64_t c = 0; c < ncell; c++) f_acc[c] /= (double)chunk, f_nacc[c] /= (double)chunk;
-      for (int k = 0; k < 3; k++) wv[k] = wacc[k] / (double)chunk;
+      wv[0] = wacc[0] / (double)chunk, wv[1] = wacc[1] / (double)chunk, wv[2] = 0;
+      { /* the base-row mean excess under the column, of the interval-mean field */
+        int64_t nb = 0;
+        for (int64_t c = 0; c < nx * cy && c < ncell; c++)
+          if (((double)(c % nx) + 0.5) * h < L0) wv[2] += f_acc[c], nb++;
+        wv[2] = nb ? wv[2] / (double)nb / R->p0 : 0;
+      }
       {
         const double Tm = T + P->T_sample; /* the interval ends at T + T_sample */
         if (wv[0] > R->wl_all) R->wl_all = wv[0], R->wl_allT = Tm;
-        if (wv[1] > R->wl_col) R->wl_col = wv[1], R->wl_colT = Tm, R->wl_colw = wacc[3] / (double)chunk;
+        if (wv[1] > R->wl_col) R->wl_col = wv[1], R->wl_colT = Tm, R->wl_colw = wacc[2] / (double)chunk;
         if (wv[2] > R->wl_base) R->wl_base = wv[2], R->wl_baseT = Tm;
         R->wl_diff = fmax(R->wl_diff, fabs(wv[1] - wv[2]));
       }
@@ -870,8 +872,8 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
   if (!cp) R->ex_max = R->ex_min = R->exi_max = R->exi_min = R->inti_max = R->inti_min = 0;
   if (!cp) R->avg_max = R->avg_min = R->avgi_max = R->avgi_min = 0;
   if (R->avgb_min == HUGE_VAL) R->avgb_min = 0;
-  if (R->wl_all == -HUGE_VAL) R->wl_all = R->wl_col = R->wl_base = 0;
   if (R->avgb2_min == HUGE_VAL) R->avgb2_min = 0;
+  if (R->wl_all == -HUGE_VAL) R->wl_all = R->wl_col = R->wl_base = 0;
   /* running mean of the base-row mean over a window of 0.5 T (the sample-to-sample scatter is a
    * fluctuation of a few exchanges; the thesis shows snapshots of smooth fields) */
   for (int i = 1; i < nser; i++) {
