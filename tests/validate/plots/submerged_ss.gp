@@ -16,6 +16,7 @@ set title "runout, a = 3.3"
 plot out."/submerged_ss.csv" index 0 using 2:3 with lines lw 2 title "dry", \
      "" index 1 using 2:3 with lines lw 2 title "submerged"
 set ylabel "u_e / p0"
+set yrange [-0.6:0.8]
 set title "excess pore pressure, submerged (cells with grains)"
 set key top right
 plot out."/submerged_ss.csv" index 1 using 2:12 with lines lt 3 lw 1 title "max over the last 0.1 T, every fluid step", \
