@@ -145,6 +145,8 @@ typedef struct {
    * over the intervals, and the share of the free grains' buoyant weight of the grains above the footprint at
    * the interval of the footprint maximum */
   double wl_all, wl_col, wl_base, wl_allT, wl_colT, wl_baseT, wl_diff, wl_colw;
+  double wl_all_min, wl_all_minT; /* the smallest interval mean of the all-grain share (negative: the water pulls the
+                                     grains down, as into a dilating mass) and T at the end of its interval */
 } sm_result;
 
 static inline double sm_now(void) {
@@ -716,7 +718,7 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
     if (!f_ex || !f_por || !f_acc || !f_nacc || !wbuf) goto fail;
   }
   double wv[3] = {0, 0, 0}; /* the interval just run: water-load means wl_all, wl_col, wl_base */
-  R->wl_all = R->wl_col = R->wl_base = -HUGE_VAL;
+  R->wl_all = R->wl_col = R->wl_base = -HUGE_VAL, R->wl_all_min = HUGE_VAL;
   const double elo[3] = {0, 0, 0}, ehi[3] = {L0, W, hz}, alo[3] = {0, 0, 0}, ahi[3] = {xmax, W, ztop};
   const double slo[3] = {0, 0, zb}, shi[3] = {L0, W, zb + 0.2 * H0};
   enum { SM_NS = 8192 };
@@ -841,6 +843,7 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
       {
         const double Tm = T + P->T_sample; /* the interval ends at T + T_sample */
         if (wv[0] > R->wl_all) R->wl_all = wv[0], R->wl_allT = Tm;
+        if (wv[0] < R->wl_all_min) R->wl_all_min = wv[0], R->wl_all_minT = Tm;
         if (wv[1] > R->wl_col) R->wl_col = wv[1], R->wl_colT = Tm, R->wl_colw = wacc[2] / (double)chunk;
         if (wv[2] > R->wl_base) R->wl_base = wv[2], R->wl_baseT = Tm;
         R->wl_diff = fmax(R->wl_diff, fabs(wv[1] - wv[2]));
@@ -873,7 +876,7 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
   if (!cp) R->avg_max = R->avg_min = R->avgi_max = R->avgi_min = 0;
   if (R->avgb_min == HUGE_VAL) R->avgb_min = 0;
   if (R->avgb2_min == HUGE_VAL) R->avgb2_min = 0;
-  if (R->wl_all == -HUGE_VAL) R->wl_all = R->wl_col = R->wl_base = 0;
+  if (R->wl_all == -HUGE_VAL) R->wl_all = R->wl_col = R->wl_base = R->wl_all_min = 0;
   /* running mean of the base-row mean over a window of 0.5 T (the sample-to-sample scatter is a
    * fluctuation of a few exchanges; the thesis shows snapshots of smooth fields) */
   for (int i = 1; i < nser; i++) {

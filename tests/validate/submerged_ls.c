@@ -300,6 +300,13 @@ int main(int argc, char **argv) {
   snprintf(a, sizeof a, "%+.3f / %+.3f", L.base_smooth_max, D.base_smooth_min);
   vr_row(&r, E, "base-row mean excess, 0.5 T running mean: LS1 max / LS2 min", a, "+0.35 / -0.60", "—", "—", L.wall + D.wall,
          VR_INFO, "the cell-to-cell and sample-to-sample scatter averaged out");
+  snprintf(a, sizeof a, "%.2f (T = %.2f) / %+.2f (T = %.2f)", L.wl_all, L.wl_allT, D.wl_all_min, D.wl_all_minT);
+  vr_row(&r, E, "share of the parcels' buoyant weight the water carries: LS1 largest / LS2 smallest 0.25 T mean", a, "—",
+         "—", "—", L.wall + D.wall, VR_INFO,
+         "the vertical fluid force on the free parcels beyond the hydrostatic buoyancy (drag and excess-pressure "
+         "gradient) over their buoyant weight, every exchange, averaged over each 0.25 T (docs/submerged.md, session "
+         "9). 1: the column floats on its pore water (no contacts carry it); negative: the water pulls the grains "
+         "down, as it flows into a dilating mass");
   snprintf(a, sizeof a, "%.0f / %.0f s (CPU %.0f s)", L.wall, D.wall, D.cpu);
   vr_row(&r, E, "wall time loose / dense (preparation included)", a, "107 / 150 h (desktop PC)", "—", "—", L.wall + D.wall,
          VR_INFO, "");
