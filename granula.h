@@ -893,6 +893,30 @@ GRANULA_API int granula_measure_porosity(const granula_particles *ps, const doub
  * with none, *coordination is 0. */
 GRANULA_API int granula_measure_coordination(const granula_particles *ps, const double lo[3], const double hi[3],
                                              int with_walls, double *coordination, int64_t *n_particles);
+/* The load the fluid carries (Zhao thesis Eq. 6.24: the floor carries the
+ * grains' buoyant weight as contact force plus excess pore pressure): over
+ * the free particles whose centres lie in [lo, hi), the fluid force of the
+ * last step (GRANULA_P_FLUID_FORCE: the drag and the external force, with a
+ * coupler drag plus -V grad p) along the upward vertical e = -g/|g|, less
+ * the hydrostatic buoyancy rho_f V |g|, and their buoyant weight
+ * (m - rho_f V)|g|, with V = 4/3 pi r^3 and g the particles' gravity.
+ * out[GRANULA_LOAD_FORCE] = sum (F . e - rho_f V |g|) (N),
+ * out[GRANULA_LOAD_WEIGHT] = sum (m - rho_f V)|g| (N),
+ * out[GRANULA_LOAD_SHARE] = force / weight (0 when the weight is not
+ * positive): 1 when the fluid carries the particles (a settling suspension,
+ * a fluidised bed: their weight reaches the floor as excess pressure), 0 at
+ * rest in still fluid (the contacts carry it all), negative when the fluid
+ * pulls them down (flow into a dilating mass); out[GRANULA_LOAD_PARTICLES]
+ * their number.  rho_f >= 0 and finite (kg/m^3, the fluid's density as the
+ * grid's: granula_grid_get_fluid); lo, hi finite.  GRANULA_E_STATE if the
+ * gravity is zero (no vertical).  A failed call leaves out unchanged. */
+#define GRANULA_LOAD_FORCE 0
+#define GRANULA_LOAD_WEIGHT 1
+#define GRANULA_LOAD_SHARE 2
+#define GRANULA_LOAD_PARTICLES 3
+#define GRANULA_LOAD_COUNT 4
+GRANULA_API int granula_measure_fluid_load(const granula_particles *ps, double rho_f, const double lo[3],
+                                           const double hi[3], double out[GRANULA_LOAD_COUNT]);
 
 /* -- Flow front, deposit profile, energies, fluxes (Zhao thesis Ch. 5) -- */
 

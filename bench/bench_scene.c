@@ -1,5 +1,6 @@
 /* Cost of the scene helpers: random insertion of 1e5 particles into a
- * box (loose packing), and the Love-Weber stress and porosity of a box.
+ * box (loose packing), the porosity of a box and the load the fluid
+ * carries over it.
  * Best of 5 runs (the machine is shared: numbers are noisy). */
 #include "granula.h"
 
@@ -50,6 +51,30 @@ int main(void) {
   }
   printf("porosity_spheres: %.4f (+0/-%.2g) over %zu spheres, best of 5: %.2f ms (%.1f ns/sphere)\n", por, eb, placed,
          1e3 * best, 1e9 * best / (double)placed);
+  /* the load the fluid carries, over the same box, from a particle system holding them */
+  granula_particles *ps;
+  int mat;
+  if (granula_particles_create(c, &ps) || granula_particles_add_material(ps, &mat)) return 1;
+  int *m = malloc(placed * sizeof *m);
+  double *fe = calloc(3 * placed, sizeof *fe);
+  for (size_t i = 0; i < placed; i++) m[i] = mat, fe[3 * i + 2] = 1e-5;
+  const double g[3] = {0, 0, -9.81};
+  double out[GRANULA_LOAD_COUNT];
+  if (granula_particles_add(ps, placed, x, NULL, r, m, NULL) || granula_particles_set_gravity(ps, g) ||
+      granula_particles_set(ps, GRANULA_P_EXTERNAL_FORCE, 0, (int64_t)placed, fe))
+    return 1;
+  best = 1e30;
+  for (int rep = 0; rep < 5; rep++) {
+    double t0 = now();
+    if (granula_measure_fluid_load(ps, 1000, blo, bhi, out)) return 1;
+    double t = now() - t0;
+    if (t < best) best = t;
+  }
+  printf("measure_fluid_load: share %.3f over %.0f of %zu particles, best of 5: %.2f ms (%.1f ns/particle)\n",
+         out[GRANULA_LOAD_SHARE], out[GRANULA_LOAD_PARTICLES], placed, 1e3 * best, 1e9 * best / (double)placed);
+  granula_particles_destroy(ps);
+  free(m);
+  free(fe);
   free(x);
   free(r);
   granula_psd_destroy(p);

@@ -740,6 +740,109 @@ START_TEST(coordination_lattice) {
 }
 END_TEST
 
+/* The load the fluid carries, from hand-set fluid forces: a grain given
+ * the hydrostatic buoyancy alone carries nothing on the fluid, one given
+ * its whole weight as an upward external force is carried entirely, a
+ * grain outside the box and a fixed one do not count; the gravity may
+ * point anywhere (here along -x). */
+START_TEST(fluid_load_hand_made) {
+  granula_ctx *c = gr_ctx();
+  int mat;
+  granula_particles *ps = mk_ps(c, &mat);
+  const double rf = 1000, r0 = 1e-3, V = 4.0 / 3.0 * 3.14159265358979323846 * r0 * r0 * r0, gz = 9.81;
+  double x[12] = {0, 0, 0, 5e-3, 0, 0, 0.1, 0, 0, 0, 5e-3, 0}, r[4] = {r0, r0, r0, r0};
+  int m[4] = {mat, mat, mat, mat};
+  int64_t ids[4];
+  GR_OK(c, granula_particles_add(ps, 4, x, NULL, r, m, ids));
+  GR_OK(c, granula_particles_set_fixed(ps, 1, ids + 3, 1));
+  const double g[3] = {-gz, 0, 0};
+  GR_OK(c, granula_particles_set_gravity(ps, g));
+  double mass[4];
+  GR_OK(c, granula_particles_get(ps, GRANULA_P_MASS, 0, 4, mass));
+  const double Wb = (mass[0] - rf * V) * gz;
+  /* upward is +x: grain 0 buoyancy only, 1 its whole weight, 2 (outside) and 3 (fixed) anything */
+  double fe[12] = {rf * V * gz, 0, 0, mass[1] * gz, 0, 0, 5, 0, 0, 7, 0, 0};
+  GR_OK(c, granula_particles_set(ps, GRANULA_P_EXTERNAL_FORCE, 0, 4, fe));
+  GR_OK(c, granula_particles_set_timestep(ps, 1e-7));
+  GR_OK(c, granula_particles_step(ps, 1));
+  const double lo[3] = {-0.01, -0.01, -0.01}, hi[3] = {0.01, 0.01, 0.01};
+  double out[GRANULA_LOAD_COUNT];
+  GR_OK(c, granula_measure_fluid_load(ps, rf, lo, hi, out));
+  ck_assert_double_eq(out[GRANULA_LOAD_PARTICLES], 2);
+  ck_assert_double_le(fabs(out[GRANULA_LOAD_FORCE] - Wb), 1e-12 * Wb);
+  ck_assert_double_le(fabs(out[GRANULA_LOAD_WEIGHT] - 2 * Wb), 1e-12 * Wb);
+  ck_assert_double_le(fabs(out[GRANULA_LOAD_SHARE] - 0.5), 1e-12);
+  /* rho_f = 0: the load is the whole fluid force along the vertical */
+  GR_OK(c, granula_measure_fluid_load(ps, 0, lo, hi, out));
+  ck_assert_double_le(fabs(out[GRANULA_LOAD_FORCE] - (rf * V + mass[1]) * gz), 1e-12 * Wb);
+  /* an empty box: zeros */
+  const double elo[3] = {1, 1, 1}, ehi[3] = {2, 2, 2};
+  GR_OK(c, granula_measure_fluid_load(ps, rf, elo, ehi, out));
+  ck_assert(out[0] == 0 && out[1] == 0 && out[2] == 0 && out[3] == 0);
+  /* bad input: a status and a message, out unchanged */
+  double keep[GRANULA_LOAD_COUNT] = {-1, -2, -3, -4};
+  const double inf3[3] = {-INFINITY, 0, 0};
+  memcpy(out, keep, sizeof out);
+  ck_assert_int_eq(granula_measure_fluid_load(NULL, rf, lo, hi, out), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_measure_fluid_load(ps, rf, NULL, hi, out), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_measure_fluid_load(ps, rf, lo, NULL, out), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_measure_fluid_load(ps, rf, lo, hi, NULL), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_measure_fluid_load(ps, -1, lo, hi, out), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_measure_fluid_load(ps, NAN, lo, hi, out), GRANULA_E_INVALID);
+  ck_assert_int_eq(granula_measure_fluid_load(ps, rf, inf3, hi, out), GRANULA_E_INVALID);
+  char msg[256];
+  granula_ctx_last_error(c, msg, sizeof msg);
+  ck_assert_ptr_nonnull(strstr(msg, "granula_measure_fluid_load"));
+  const double g0[3] = {0, 0, 0};
+  GR_OK(c, granula_particles_set_gravity(ps, g0));
+  ck_assert_int_eq(granula_measure_fluid_load(ps, rf, lo, hi, out), GRANULA_E_STATE);
+  ck_assert(memcmp(out, keep, sizeof out) == 0);
+  granula_particles_destroy(ps);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
+/* A grain released from rest in a still fluid (hydrostatic buoyancy as its
+ * external force, a linear drag c toward u = 0): its velocity relaxes as
+ * v(t) = v_t (1 - exp(-c t / m)), so the drag carries the share
+ * 1 - exp(-c t / m) of its buoyant weight: 1/2 at t = (m / c) ln 2, 1 once
+ * it settles at v_t.  The engine integrates the drag exactly, so the
+ * share matches to rounding: tolerance 1e-9 at the half-way time and when
+ * settled (measured: below 1e-12). */
+START_TEST(fluid_load_settling_grain) {
+  granula_ctx *c = gr_ctx();
+  int mat;
+  granula_particles *ps = mk_ps(c, &mat);
+  const double rf = 1000, r0 = 1e-3, V = 4.0 / 3.0 * 3.14159265358979323846 * r0 * r0 * r0, gz = 9.81;
+  double x[3] = {0, 0, 0}, r[1] = {r0};
+  int m[1] = {mat};
+  GR_OK(c, granula_particles_add(ps, 1, x, NULL, r, m, NULL));
+  const double g[3] = {0, 0, -gz};
+  GR_OK(c, granula_particles_set_gravity(ps, g));
+  double mass;
+  GR_OK(c, granula_particles_get(ps, GRANULA_P_MASS, 0, 1, &mass));
+  /* a drag strong enough that its relaxation time is 1000 steps below the contacts' critical step */
+  const double dt = 5e-7, tau = 1000 * dt, cd = mass / tau, fe[3] = {0, 0, rf * V * gz}, u[3] = {0, 0, 0};
+  GR_OK(c, granula_particles_set(ps, GRANULA_P_EXTERNAL_FORCE, 0, 1, fe));
+  GR_OK(c, granula_particles_set(ps, GRANULA_P_DRAG_COEFF, 0, 1, &cd));
+  GR_OK(c, granula_particles_set(ps, GRANULA_P_DRAG_VELOCITY, 0, 1, u));
+  GR_OK(c, granula_particles_set_timestep(ps, dt));
+  const int64_t nhalf = (int64_t)llround(log(2.0) * tau / dt);
+  GR_OK(c, granula_particles_step(ps, nhalf));
+  const double lo[3] = {-1e3, -1e3, -1e3}, hi[3] = {1e3, 1e3, 1e3};
+  double out[GRANULA_LOAD_COUNT];
+  GR_OK(c, granula_measure_fluid_load(ps, rf, lo, hi, out));
+  const double t = (double)nhalf * dt, want = 1 - exp(-t / tau);
+  ck_assert_msg(fabs(out[GRANULA_LOAD_SHARE] - want) < 1e-9, "share %.6f at t = %.4g tau, expected %.6f",
+                out[GRANULA_LOAD_SHARE], t / tau, want);
+  GR_OK(c, granula_particles_step(ps, (int64_t)(40 * tau / dt)));
+  GR_OK(c, granula_measure_fluid_load(ps, rf, lo, hi, out));
+  ck_assert_msg(fabs(out[GRANULA_LOAD_SHARE] - 1) < 1e-9, "settled share %.12f", out[GRANULA_LOAD_SHARE]);
+  granula_particles_destroy(ps);
+  ck_assert_int_eq(granula_ctx_destroy(c), GRANULA_OK);
+}
+END_TEST
+
 /* Free flight: particles on a line at x_i = i dx all moving at +u cross
  * x = xs in time T exactly when xs - u T <= x_i < xs; the tracker's
  * normalised fluxes then follow from the count (Eqs. 5.14, 5.16). */
@@ -935,12 +1038,15 @@ START_TEST(measure_fault_injection) {
   GR_OK(c, granula_particles_set_timestep(ps, 1e-8));
   GR_OK(c, granula_particles_step(ps, 1));
   const double lo[3] = {-1e-2, -1e-2, -1e-2}, hi[3] = {1e-2, 1e-2, 1e-2};
-  for (int which = 0; which < 8; which++) {
+  const double gdown[3] = {0, 0, -9.81};
+  GR_OK(c, granula_particles_set_gravity(ps, gdown)); /* the fluid load needs a vertical */
+  for (int which = 0; which < 9; which++) {
     int done = 0;
     for (long k = 0; k < 40 && !done; k++) {
       long live0 = a.live;
       a.budget = a.count + k;
-      double sig[9], por, cn, xf, e[GRANULA_ENERGY_COUNT], h[4], g[3] = {0, 0, -9.81}, o[3] = {0, 0, 0};
+      double sig[9], por, cn, xf, e[GRANULA_ENERGY_COUNT], h[4], g[3] = {0, 0, -9.81}, o[3] = {0, 0, 0},
+             fl[GRANULA_LOAD_COUNT];
       int st;
       granula_section *sec = NULL;
       granula_triaxial *tx = NULL;
@@ -952,6 +1058,7 @@ START_TEST(measure_fault_injection) {
       case 4: st = granula_measure_energies(ps, g, o, 0.01, e); break;
       case 5: st = granula_measure_profile(ps, 0, 2, -0.01, 0.01, 4, h); break;
       case 6: st = granula_section_create(ps, 0, 0.001, 2, 0, 0.01, 2, 1, 1, 1, &sec); break;
+      case 7: st = granula_measure_fluid_load(ps, 1000, lo, hi, fl); break;
       default: st = granula_triaxial_create(ps, lo, hi, mat, 3e7, &tx); break;
       }
       a.budget = -1;
@@ -969,7 +1076,7 @@ START_TEST(measure_fault_injection) {
       }
       /* (a failed triaxial_create removes the walls it added, but the
        * engine may keep the wall array it grew: checked at the end) */
-      if (!done && which != 7) ck_assert_msg(a.live == live0, "helper %d leaked at k = %ld", which, k);
+      if (!done && which != 8) ck_assert_msg(a.live == live0, "helper %d leaked at k = %ld", which, k);
     }
     ck_assert_msg(done, "helper %d never succeeded", which);
   }
@@ -1002,6 +1109,8 @@ Suite *granula_suite_scene(void) {
   tcase_set_timeout(e, 300);
   tcase_add_test(e, floor_and_deposit);
   tcase_add_test(e, coordination_lattice);
+  tcase_add_test(e, fluid_load_hand_made);
+  tcase_add_test(e, fluid_load_settling_grain);
   tcase_add_test(e, section_tracker_free_flight);
   tcase_add_test(e, triaxial_servo_short);
   tcase_add_test(e, triaxial_dense_vs_loose);

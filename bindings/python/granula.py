@@ -180,6 +180,11 @@ TX_LX = 10
 TX_LO = 13
 TX_HI = 16
 TX_STATE = 19
+LOAD_FORCE = 0
+LOAD_WEIGHT = 1
+LOAD_SHARE = 2
+LOAD_PARTICLES = 3
+LOAD_COUNT = 4
 ENERGY_E0 = 0
 ENERGY_EP = 1
 ENERGY_EK_TRANS = 2
@@ -302,6 +307,7 @@ _PROTOTYPES = {
     'granula_porosity_spheres': ('int', ('h', 'size', 'double*', 'double*', 'double*', 'double*', 'double*', 'double*', )),
     'granula_measure_porosity': ('int', ('h', 'double*', 'double*', 'double*', 'double*', )),
     'granula_measure_coordination': ('int', ('h', 'double*', 'double*', 'int', 'double*', 'int64*', )),
+    'granula_measure_fluid_load': ('int', ('h', 'double', 'double*', 'double*', 'double*', )),
     'granula_front_position': ('int', ('h', 'size', 'double*', 'double*', 'int', 'double', 'double*', )),
     'granula_measure_front': ('int', ('h', 'int', 'double', 'double*', )),
     'granula_front_origin': ('int', ('h', 'size', 'double*', 'double*', 'double*', 'int', 'double', 'double', 'double', 'double*', 'size*', )),

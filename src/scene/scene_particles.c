@@ -2,6 +2,7 @@
  * plus the handle's context for allocation and messages). */
 #include "scene_internal.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -225,6 +226,56 @@ int granula_measure_coordination(const granula_particles *ps, const double lo[3]
   granula__free(ctx, x);
   granula__free(ctx, fx);
   granula__free(ctx, cids);
+  return st;
+}
+
+int granula_measure_fluid_load(const granula_particles *ps, double rho_f, const double lo[3], const double hi[3],
+                               double out[GRANULA_LOAD_COUNT]) {
+  if (!ps) return GRANULA_E_INVALID;
+  granula_ctx *ctx = granula__scene_ctx(ps);
+  if (!lo || !hi || !out)
+    return granula__error(ctx, GRANULA_E_INVALID, "granula_measure_fluid_load: NULL %s", !lo ? "lo" : !hi ? "hi" : "out");
+  if (!(rho_f >= 0) || !isfinite(rho_f))
+    return granula__error(ctx, GRANULA_E_INVALID, "granula_measure_fluid_load: rho_f = %g must be >= 0 and finite", rho_f);
+  for (int d = 0; d < 3; d++)
+    if (!isfinite(lo[d]) || !isfinite(hi[d]))
+      return granula__error(ctx, GRANULA_E_INVALID, "granula_measure_fluid_load: lo and hi must be finite");
+  double g[3];
+  int st = granula_particles_get_gravity(ps, g);
+  if (st) return st;
+  const double gn = sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+  if (!(gn > 0))
+    return granula__error(ctx, GRANULA_E_STATE, "granula_measure_fluid_load: the gravity is zero (no vertical to load along)");
+  const double e[3] = {-g[0] / gn, -g[1] / gn, -g[2] / gn};
+  int64_t n;
+  if ((st = granula_particles_count(ps, &n))) return st;
+  double *x = NULL, *r = NULL, *m = NULL, *fx = NULL, *ff = NULL;
+  st = granula__scene_fetch(ps, GRANULA_P_POSITION, 3, n, &x);
+  if (!st) st = granula__scene_fetch(ps, GRANULA_P_RADIUS, 1, n, &r);
+  if (!st) st = granula__scene_fetch(ps, GRANULA_P_MASS, 1, n, &m);
+  if (!st) st = granula__scene_fetch(ps, GRANULA_P_FIXED, 1, n, &fx);
+  if (!st) st = granula__scene_fetch(ps, GRANULA_P_FLUID_FORCE, 3, n, &ff);
+  if (!st) {
+    double force = 0, weight = 0;
+    int64_t np = 0;
+    for (int64_t i = 0; i < n; i++) {
+      const double *p = x + 3 * i, *f = ff + 3 * i;
+      if (fx[i] != 0) continue;
+      if (p[0] < lo[0] || p[0] >= hi[0] || p[1] < lo[1] || p[1] >= hi[1] || p[2] < lo[2] || p[2] >= hi[2]) continue;
+      const double vb = rho_f * (4.0 / 3.0) * 3.14159265358979323846 * r[i] * r[i] * r[i] * gn; /* hydrostatic buoyancy */
+      force += f[0] * e[0] + f[1] * e[1] + f[2] * e[2] - vb;
+      weight += m[i] * gn - vb;
+      np++;
+    }
+    out[GRANULA_LOAD_FORCE] = force, out[GRANULA_LOAD_WEIGHT] = weight;
+    out[GRANULA_LOAD_SHARE] = weight > 0 ? force / weight : 0.0;
+    out[GRANULA_LOAD_PARTICLES] = (double)np;
+  }
+  granula__free(ctx, x);
+  granula__free(ctx, r);
+  granula__free(ctx, m);
+  granula__free(ctx, fx);
+  granula__free(ctx, ff);
   return st;
 }
 

@@ -346,31 +346,6 @@ done:
   return st;
 }
 
-/* The vertical fluid force on the free grains beyond the hydrostatic buoyancy, F_fluid,z - rho_f V g (the drag
- * and the excess-pressure gradient: the part of the grains' weight handed to the water, Eq. 6.24), summed over
- * all free grains (*f_all) and over those with x < xcol (*f_col), with the buoyant weights (m - rho_f V) g of the
- * same grains (*w_all, *w_col).  buf: 9 doubles per particle of scratch. */
-static inline int sm_water_load(granula_particles *ps, double rho_f, double g, double xcol, double *buf,
-                                double *f_all, double *w_all, double *f_col, double *w_col) {
-  int64_t n;
-  int st = granula_particles_count(ps, &n);
-  if (st) return st;
-  double *ff = buf, *x = buf + 3 * n, *r = buf + 6 * n, *m = buf + 7 * n, *fx = buf + 8 * n;
-  *f_all = *w_all = *f_col = *w_col = 0;
-  if ((st = granula_particles_get(ps, GRANULA_P_FLUID_FORCE, 0, n, ff)) ||
-      (st = granula_particles_get(ps, GRANULA_P_POSITION, 0, n, x)) ||
-      (st = granula_particles_get(ps, GRANULA_P_RADIUS, 0, n, r)) || (st = granula_particles_get(ps, GRANULA_P_MASS, 0, n, m)) ||
-      (st = granula_particles_get(ps, GRANULA_P_FIXED, 0, n, fx)))
-    return st;
-  for (int64_t i = 0; i < n; i++) {
-    if (fx[i] != 0) continue; /* the floor grains */
-    const double vb = rho_f * (4.0 / 3.0) * SM_PI * r[i] * r[i] * r[i] * g, f = ff[3 * i + 2] - vb, w = m[i] * g - vb;
-    *f_all += f, *w_all += w;
-    if (x[3 * i] < xcol) *f_col += f, *w_col += w;
-  }
-  return 0;
-}
-
 static inline int sm_run(const sm_params *P, sm_result *R) {
   memset(R, 0, sizeof *R);
   double t_start = sm_now();
@@ -380,7 +355,6 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
   granula_coupler *cp = NULL;
   granula_psd *psd = NULL, *psd_small = NULL, *psd_floor = NULL;
   double *pos = NULL, *rad = NULL, *fix = NULL, *f_ex = NULL, *f_por = NULL, *f_acc = NULL, *f_nacc = NULL;
-  double *wbuf = NULL; /* sm_water_load scratch */
   int *mats = NULL;
   int64_t *ids = NULL;
   FILE *csv = NULL;
@@ -712,12 +686,11 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
   if (cp) {
     f_ex = malloc(sizeof(double) * (size_t)ncell), f_por = malloc(sizeof(double) * (size_t)ncell);
     f_acc = malloc(sizeof(double) * (size_t)ncell), f_nacc = malloc(sizeof(double) * (size_t)ncell);
-    int64_t np;
-    SM_TRY(granula_particles_count(ps, &np));
-    wbuf = malloc(sizeof(double) * 9 * (size_t)(np > 0 ? np : 1));
-    if (!f_ex || !f_por || !f_acc || !f_nacc || !wbuf) goto fail;
+    if (!f_ex || !f_por || !f_acc || !f_nacc) goto fail;
   }
   double wv[3] = {0, 0, 0}; /* the interval just run: water-load means wl_all, wl_col, wl_base */
+  /* boxes of the water load: everything, and the column's footprint x < L0 (lost grains are out of the box) */
+  const double wl_lo[3] = {-1e300, -1e300, -1e300}, wl_hi[3] = {1e300, 1e300, 1e300}, wl_hic[3] = {L0, 1e300, 1e300};
   R->wl_all = R->wl_col = R->wl_base = -HUGE_VAL, R->wl_all_min = HUGE_VAL;
   const double elo[3] = {0, 0, 0}, ehi[3] = {L0, W, hz}, alo[3] = {0, 0, 0}, ahi[3] = {xmax, W, ztop};
   const double slo[3] = {0, 0, zb}, shi[3] = {L0, W, zb + 0.2 * H0};
@@ -809,10 +782,12 @@ static inline int sm_run(const sm_params *P, sm_result *R) {
         SM_TRY(granula_excess_pressure_field(grid, datum, 0.0, f_ex));
         SM_TRY(granula_grid_get(grid, GRANULA_G_POROSITY, f_por));
         R->nexch++;
-        { /* the load the water carries (read only) */
-          double fa, wa, fc, wc;
-          SM_TRY(sm_water_load(ps, P->rho_f, G, L0, wbuf, &fa, &wa, &fc, &wc));
-          wacc[0] += wa > 0 ? fa / wa : 0, wacc[1] += fc / (R->p0 * L0 * W), wacc[2] += wa > 0 ? wc / wa : 0;
+        { /* the load the water carries (read only): all free grains, and those above the footprint */
+          double la[GRANULA_LOAD_COUNT], lc[GRANULA_LOAD_COUNT];
+          SM_TRY(granula_measure_fluid_load(ps, P->rho_f, wl_lo, wl_hi, la));
+          SM_TRY(granula_measure_fluid_load(ps, P->rho_f, wl_lo, wl_hic, lc));
+          wacc[0] += la[GRANULA_LOAD_SHARE], wacc[1] += lc[GRANULA_LOAD_FORCE] / (R->p0 * L0 * W);
+          wacc[2] += la[GRANULA_LOAD_WEIGHT] > 0 ? lc[GRANULA_LOAD_WEIGHT] / la[GRANULA_LOAD_WEIGHT] : 0;
         }
         double mx = 0, mn = 0, tnow;
         int64_t imx, imn;
@@ -906,7 +881,7 @@ fail:
   R->cpu = (double)clock() / CLOCKS_PER_SEC;
   if (csv) fclose(csv);
   free(pos), free(rad), free(fix), free(mats), free(ids);
-  free(f_ex), free(f_por), free(f_acc), free(f_nacc), free(wbuf);
+  free(f_ex), free(f_por), free(f_acc), free(f_nacc);
   granula_coupler_destroy(cp);
   granula_grid_destroy(grid);
   granula_psd_destroy(psd);
