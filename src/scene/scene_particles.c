@@ -178,6 +178,11 @@ static int64_t rank_of(const int64_t *ids, int64_t n, int64_t id) {
   return -1;
 }
 
+/* p in the half-open box [lo, hi) */
+static int in_box(const double p[3], const double lo[3], const double hi[3]) {
+  return !(p[0] < lo[0] || p[0] >= hi[0] || p[1] < lo[1] || p[1] >= hi[1] || p[2] < lo[2] || p[2] >= hi[2]);
+}
+
 int granula_measure_coordination(const granula_particles *ps, const double lo[3], const double hi[3], int with_walls,
                                  double *coordination, int64_t *n_particles) {
   if (!ps) return GRANULA_E_INVALID;
@@ -214,7 +219,7 @@ int granula_measure_coordination(const granula_particles *ps, const double lo[3]
     for (int64_t i = 0; i < n; i++) {
       const double *p = x + 3 * i;
       if (fx[i] != 0) continue;
-      if (p[0] < lo[0] || p[0] >= hi[0] || p[1] < lo[1] || p[1] >= hi[1] || p[2] < lo[2] || p[2] >= hi[2]) continue;
+      if (!in_box(p, lo, hi)) continue;
       np++;
       tot += cnt[i];
     }
@@ -261,7 +266,7 @@ int granula_measure_fluid_load(const granula_particles *ps, double rho_f, const 
     for (int64_t i = 0; i < n; i++) {
       const double *p = x + 3 * i, *f = ff + 3 * i;
       if (fx[i] != 0) continue;
-      if (p[0] < lo[0] || p[0] >= hi[0] || p[1] < lo[1] || p[1] >= hi[1] || p[2] < lo[2] || p[2] >= hi[2]) continue;
+      if (!in_box(p, lo, hi)) continue;
       const double vb = rho_f * (4.0 / 3.0) * 3.14159265358979323846 * r[i] * r[i] * r[i] * gn; /* hydrostatic buoyancy */
       force += f[0] * e[0] + f[1] * e[1] + f[2] * e[2] - vb;
       weight += m[i] * gn - vb;
