@@ -254,16 +254,19 @@ int granula_measure_fluid_load(const granula_particles *ps, double rho_f, const 
   const double e[3] = {-g[0] / gn, -g[1] / gn, -g[2] / gn};
   int64_t n;
   if ((st = granula_particles_count(ps, &n))) return st;
-  double *x = NULL, *r = NULL, *m = NULL, *fx = NULL, *ff = NULL;
-  st = granula__scene_fetch(ps, GRANULA_P_POSITION, 3, n, &x);
-  if (!st) st = granula__scene_fetch(ps, GRANULA_P_RADIUS, 1, n, &r);
-  if (!st) st = granula__scene_fetch(ps, GRANULA_P_MASS, 1, n, &m);
-  if (!st) st = granula__scene_fetch(ps, GRANULA_P_FIXED, 1, n, &fx);
-  if (!st) st = granula__scene_fetch(ps, GRANULA_P_FLUID_FORCE, 3, n, &ff);
-  if (!st) {
-    double force = 0, weight = 0;
-    int64_t np = 0;
-    for (int64_t i = 0; i < n; i++) {
+  /* in blocks through stack buffers: no allocation, so that a call every fluid step stays cheap */
+  enum { B = 256 };
+  double x[3 * B], ff[3 * B], r[B], m[B], fx[B], force = 0, weight = 0;
+  int64_t np = 0;
+  for (int64_t i0 = 0; i0 < n; i0 += B) {
+    const int64_t k = n - i0 < B ? n - i0 : B;
+    if ((st = granula_particles_get(ps, GRANULA_P_POSITION, i0, k, x)) ||
+        (st = granula_particles_get(ps, GRANULA_P_RADIUS, i0, k, r)) ||
+        (st = granula_particles_get(ps, GRANULA_P_MASS, i0, k, m)) ||
+        (st = granula_particles_get(ps, GRANULA_P_FIXED, i0, k, fx)) ||
+        (st = granula_particles_get(ps, GRANULA_P_FLUID_FORCE, i0, k, ff)))
+      return st;
+    for (int64_t i = 0; i < k; i++) {
       const double *p = x + 3 * i, *f = ff + 3 * i;
       if (fx[i] != 0) continue;
       if (!in_box(p, lo, hi)) continue;
@@ -272,16 +275,11 @@ int granula_measure_fluid_load(const granula_particles *ps, double rho_f, const 
       weight += m[i] * gn - vb;
       np++;
     }
-    out[GRANULA_LOAD_FORCE] = force, out[GRANULA_LOAD_WEIGHT] = weight;
-    out[GRANULA_LOAD_SHARE] = weight > 0 ? force / weight : 0.0;
-    out[GRANULA_LOAD_PARTICLES] = (double)np;
   }
-  granula__free(ctx, x);
-  granula__free(ctx, r);
-  granula__free(ctx, m);
-  granula__free(ctx, fx);
-  granula__free(ctx, ff);
-  return st;
+  out[GRANULA_LOAD_FORCE] = force, out[GRANULA_LOAD_WEIGHT] = weight;
+  out[GRANULA_LOAD_SHARE] = weight > 0 ? force / weight : 0.0;
+  out[GRANULA_LOAD_PARTICLES] = (double)np;
+  return GRANULA_OK;
 }
 
 /* ------------------------------------------------------------ section */
